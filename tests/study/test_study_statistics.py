@@ -80,3 +80,21 @@ def test_convergence_is_the_running_statistics():
         assert c["mean"][k] == pytest.approx(np.mean(x[: k + 1]))
         assert c["p95"][k] == pytest.approx(np.percentile(x[: k + 1], 95))
     assert c["ci_low"][0] is None and c["ci_low"][4] < c["mean"][4] < c["ci_high"][4]
+
+
+def test_percentiles_and_p95_ranks_equal_direct_computations_for_every_sample_size():
+    """The table's fast path (one sort, ranks cached per n) against numpy.percentile and the
+    binomial ranks recomputed by hand, for n = 1 … 70 (with ties and unfinished runs)."""
+    rng = np.random.default_rng(5)
+    for n in range(1, 71):
+        x = list(np.round(rng.lognormal(0.0, 0.5, n), 2)) + [None, float("nan")]
+        finite = np.asarray([v for v in x if v is not None and np.isfinite(v)])
+        d = describe(x)
+        assert d["p50"] == np.percentile(finite, 50) and d["p95"] == np.percentile(finite, 95)  # to the bit
+        assert d["mean"] == np.mean(finite) and d["max"] == finite.max()
+        cdf = stats.binom.cdf(np.arange(n + 1), n, 0.95)
+        lows = [k for k in range(n + 1) if cdf[k] <= 0.025]
+        highs = [k for k in range(n + 1) if 1.0 - cdf[k] <= 0.025 and k < n]
+        srt = np.sort(finite)
+        assert d["p95_ci_low"] == (srt[lows[-1]] if lows else None)
+        assert d["p95_ci_high"] == (srt[highs[0]] if highs else None)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 from scipy import stats as _st
@@ -53,13 +54,55 @@ def _values(values: Sequence[float]) -> np.ndarray:
     return a[np.isfinite(a)]
 
 
+@cache
+def _t_quantile(dof: int) -> float:
+    """t(0.975, dof): the Student factor of the 95 % interval of the mean."""
+    return float(_st.t.ppf(0.5 + CONFIDENCE / 2, dof))
+
+
 def _t_interval(a: np.ndarray) -> tuple[float | None, float | None]:
     n = a.size
     if n < 2:
         return None, None
-    half = float(_st.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) * float(np.std(a, ddof=1)) / math.sqrt(n)
+    half = _t_quantile(n - 1) * float(np.std(a, ddof=1)) / math.sqrt(n)
     m = float(np.mean(a))
     return m - half, m + half
+
+
+@cache
+def _quantile_ranks(n: int, q: float) -> tuple[int | None, int | None]:
+    """0-based indices into the sorted n values of the interval ends of the q-quantile (or None).
+
+    P(X_(l) > Q) = P(B <= l-1) with B ~ Binomial(n, q): l is the largest rank with
+    cdf(l-1) <= tail; P(X_(u) < Q) = 1 - cdf(u-1): u is the smallest rank with
+    1 - cdf(u-1) <= tail. Depends on n and q only, so a table of many points computes it once.
+    """
+    tail = (1.0 - CONFIDENCE) / 2
+    cdf = _st.binom.cdf(np.arange(0, n + 1), n, q)
+    lows = np.flatnonzero(cdf <= tail)  # k = l-1: index k
+    highs = np.flatnonzero(1.0 - cdf <= tail)  # k = u-1: index k
+    low = int(lows[-1]) if lows.size else None
+    high = int(highs[0]) if highs.size and int(highs[0]) < n else None
+    return low, high
+
+
+def _ranks_interval(a: np.ndarray, q: float) -> tuple[float | None, float | None]:
+    """:func:`p95_interval` of values already sorted and filtered."""
+    if a.size == 0:
+        return None, None
+    low, high = _quantile_ranks(int(a.size), float(q))
+    return (float(a[low]) if low is not None else None, float(a[high]) if high is not None else None)
+
+
+def _percentile_sorted(a: np.ndarray, p: float) -> float:
+    """``numpy.percentile(a, p)`` (linear, type 7) of values already sorted ascending."""
+    h = (a.size - 1) * (p / 100.0)
+    lo = math.floor(h)
+    if lo >= a.size - 1:
+        return float(a[-1])
+    t, below, above = h - lo, a[lo], a[lo + 1]
+    # numpy's lerp: from the nearer end, so that the result is numpy's to the last bit
+    return float(below + (above - below) * t if t < 0.5 else above - (above - below) * (1.0 - t))
 
 
 def p95_interval(values: Sequence[float], q: float = 0.95) -> tuple[float | None, float | None]:
@@ -68,20 +111,17 @@ def p95_interval(values: Sequence[float], q: float = 0.95) -> tuple[float | None
     Returns (low, high); an end is ``None`` when no order statistic gives the coverage.
     The ranks are symmetric in probability: each tail has at most (1 − 0.95)/2.
     """
-    a = np.sort(_values(values))
-    n = a.size
+    return _ranks_interval(np.sort(_values(values)), q)
+
+
+def _location(a: np.ndarray) -> dict[str, float | int | None]:
+    """n, mean, std and the t interval of the mean of filtered values."""
+    n = int(a.size)
     if n == 0:
-        return None, None
-    tail = (1.0 - CONFIDENCE) / 2
-    # P(X_(l) > Q) = P(B <= l-1) with B ~ Binomial(n, q): the largest l with cdf(l-1) <= tail
-    ks = np.arange(0, n + 1)
-    cdf = _st.binom.cdf(ks, n, q)
-    lows = np.flatnonzero(cdf <= tail)  # k = l-1
-    low = float(a[int(lows[-1])]) if lows.size else None  # rank l = k+1, index k
-    # P(X_(u) < Q) = P(B >= u) = 1 - cdf(u-1): the smallest u with 1 - cdf(u-1) <= tail
-    highs = np.flatnonzero(1.0 - cdf <= tail)  # k = u-1
-    high = float(a[int(highs[0])]) if highs.size and int(highs[0]) < n else None
-    return low, high
+        return {"n": 0, "mean": None, "std": None, "ci_low": None, "ci_high": None}
+    lo, hi = _t_interval(a)
+    return {"n": n, "mean": float(np.mean(a)), "std": float(np.std(a, ddof=1)) if n > 1 else 0.0,
+            "ci_low": lo, "ci_high": hi}  # fmt: skip
 
 
 def describe(values: Sequence[float]) -> dict[str, float | int | None]:
@@ -91,20 +131,20 @@ def describe(values: Sequence[float]) -> dict[str, float | int | None]:
     value left every statistic is ``None`` and ``n`` is 0.
     """
     a = _values(values)
-    n = int(a.size)
-    if n == 0:
+    if a.size == 0:
         return {"n": 0, **dict.fromkeys(STATISTICS)}
-    lo, hi = _t_interval(a)
-    plo, phi = p95_interval(a)
+    loc = _location(a)  # in the given order: the same sums as numpy's mean and std of the values
+    a = np.sort(a)
+    plo, phi = _ranks_interval(a, 0.95)
     return {
-        "n": n,
-        "mean": float(np.mean(a)),
-        "std": float(np.std(a, ddof=1)) if n > 1 else 0.0,
-        "p50": float(np.percentile(a, 50)),
-        "p95": float(np.percentile(a, 95)),
-        "max": float(np.max(a)),
-        "ci_low": lo,
-        "ci_high": hi,
+        "n": loc["n"],
+        "mean": loc["mean"],
+        "std": loc["std"],
+        "p50": _percentile_sorted(a, 50.0),
+        "p95": _percentile_sorted(a, 95.0),
+        "max": float(a[-1]),
+        "ci_low": loc["ci_low"],
+        "ci_high": loc["ci_high"],
         "p95_ci_low": plo,
         "p95_ci_high": phi,
     }
@@ -122,8 +162,7 @@ def paired_difference(
     """
     common = sorted(i for i in treated if treated[i] is not None and reference.get(i) is not None)
     diff = np.asarray([treated[i] - reference[i] for i in common], dtype=np.float64)  # type: ignore[operator]
-    d = describe(diff)
-    return {k: d[k] for k in ("n", "mean", "std", "ci_low", "ci_high")}
+    return _location(_values(diff))
 
 
 def convergence(values: Sequence[float]) -> dict[str, list[float | None]]:

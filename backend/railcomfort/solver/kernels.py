@@ -389,12 +389,12 @@ def _solve_band(ops, yp, start):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _solve_many(ops, x1, x2, y, acc):
-    """y ← K̂⁻¹·(y + M·x1 + C·x2) for every column of y (n, k): the structure's share of f̂ and the
-    forward substitution in one pass over the rows (row i of f̂ is complete before its
+def _solve_many(ops, x1, x2, y, acc, k):
+    """y ← K̂⁻¹·(y + M·x1 + C·x2) for the first k columns of y (n, slots): the structure's share of
+    f̂ and the forward substitution in one pass over the rows (row i of f̂ is complete before its
     substitution), then the back substitution; row-oriented over the non-zeros of M, C and the
-    shared LDLᵀ, the innermost loops across the runs, each row accumulated in ``acc`` (k,)."""
-    n, k = y.shape
+    shared LDLᵀ, the innermost loops across the runs, each row accumulated in ``acc``."""
+    n = y.shape[0]
     mp, mc, mm, cm = ops.mc_ptr, ops.mc_col, ops.mc_m, ops.mc_c
     rp, rc, rv = ops.lr_ptr, ops.lr_col, ops.lr_val
     cp, cr, cv, dinv = ops.lc_ptr, ops.lc_row, ops.lc_val, ops.dinv
@@ -746,11 +746,10 @@ def _combine(spr, idx, shp, slots, cols, comb, r):
 
 
 @njit(**_KERNEL)
-def _group(con, st, cache, live):
-    """Group the slots whose wheels stand at the same places (consecutive slots; empty slots join
-    any group), build each group's combined columns and the contact forces by contact ``pt``
-    (zero for empty slots). Returns the number of groups."""
-    k = live.shape[0]
+def _group(con, st, cache, live, k):
+    """Group the first k slots by where their wheels stand (consecutive slots at the same places;
+    empty slots join any group), build each group's combined columns and the contact forces by
+    contact ``pt`` (zero for empty slots). Returns the number of groups."""
     spr, idx, shp = con.spring, st.idx, st.shp
     ns = spr.shape[0]
     g = 0
@@ -811,13 +810,13 @@ def _correct_one(coef, con, st, cache, us, vs, as_, f, x1, x2):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _correct_many(coef, st, ngroups):
+def _correct_many(coef, st, ngroups, k):
     """u = A + Σ_a p_a·K̂⁻¹N_a (the response to the contact loads: each group's combined columns
     weighted by its runs' forces, a rank-ns update across the runs, four contacts per pass; ``pt``
     and ``comb`` are zero-padded to a multiple of four), then the Newmark update fused with the next
-    step's x1, x2 for every column; f is cleared for the next step's loads."""
+    step's x1, x2 for the first k columns; f is cleared for the next step's loads."""
     a0, a1, a2, a3, a4, a5, a6, a7 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7]
-    n, k = st.us.shape
+    n = st.us.shape[0]
     us, vs, as_, f, x1, x2 = st.us, st.vs, st.as_, st.f, st.x1, st.x2
     pt, comb, seg = st.pt, st.comb, st.seg
     for i in range(n):
@@ -934,6 +933,12 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     n, npad = st.us.size, st.fp.size
     x1p, x2p, fp, f = st.x1p.reshape(npad), st.x2p.reshape(npad), st.fp.reshape(npad), st.f.reshape(n)
     one = (st.us.reshape(n), st.vs.reshape(n), st.as_.reshape(n), f, st.x1.reshape(n), st.x2.reshape(n))
+    # the structure's loops stop after the last live slot: slots beyond it are empty (runs end only
+    # at a return, and the caller fills the lowest free slots first), so they cost nothing
+    width = 0
+    for r in range(k):
+        if ctl.live[r]:
+            width = r + 1
     for it in range(max_steps):
         ended = False
         nlive = 0
@@ -953,12 +958,12 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
             _mass_damping_band(ops, x1p, x2p, f)
             _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
         else:
-            _solve_many(ops, st.x1, st.x2, st.f, st.acc)  # f̂ and A = K̂⁻¹·f̂ in one pass
+            _solve_many(ops, st.x1, st.x2, st.f, st.acc, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
         _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp)
         if k == 1:  # correct
             _correct_one(ops.coef, con, st, cache, *one)
         else:
-            _correct_many(ops.coef, st, _group(con, st, cache, ctl.live))
+            _correct_many(ops.coef, st, _group(con, st, cache, ctl.live, width), width)
         if _record(ops, con, st, out, ctl):
             return it + 1
     return max_steps

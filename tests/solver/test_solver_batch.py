@@ -223,3 +223,55 @@ def test_work_chunks_are_one_batch_each_and_four_per_worker_at_least():
     small = work_chunks(list(range(180)), 2)
     assert len(small) >= 8 and max(map(len, small)) == 23  # ceil(180 / (4 · 2))
     assert work_chunks([1, 2, 3], 4) == [[1], [2], [3]] and work_chunks([], 2) == []
+
+
+def test_work_chunks_by_cost_balance_the_work_and_keep_each_place_together():
+    """The seed study's shape: ten runs at each of 18 speeds, a run's cost its time steps (a 5 m/s
+    run costs 18 times a 90 m/s one); and the 30-realisation ensemble, 300 runs per speed."""
+    from railcomfort.solver.batch import CHUNK_RUNS, work_chunks
+
+    steps = {v: 104_000 / v for v in range(5, 95, 5)}
+    cost, place = (lambda it: steps[it[0]]), (lambda it: it[0])
+    for per_speed in (10, 300):
+        items = [(v, j) for v in steps for j in range(per_speed)]
+        chunks = work_chunks(items, 2, cost=cost, place=place)
+        assert sorted(j for c in chunks for j in c) == sorted(items)  # every run once
+        assert max(map(len, chunks)) <= CHUNK_RUNS
+        spent = [sum(map(cost, c)) for c in chunks]
+        assert spent == sorted(spent, reverse=True)  # dearest first
+        pieces = {v: sum(1 for c in chunks if any(it[0] == v for it in c)) for v in steps}
+        if per_speed == 10:
+            # two chunks, one per worker; every speed's runs in one of them; equal work within
+            # the cheapest speed's cost (the largest-first rule's bound for these pieces)
+            assert len(chunks) == 2 and set(pieces.values()) == {1}
+            assert spent[0] - spent[1] <= 10 * steps[90]
+        else:
+            # a speed's 300 runs in three pieces of 100, each piece a chunk of its own
+            assert set(pieces.values()) == {3} and all(len({it[0] for it in c}) == 1 for c in chunks)
+
+
+def test_batch_slots_fit_the_sets_of_runs_at_the_same_places():
+    from types import SimpleNamespace
+
+    from railcomfort.solver.batch import _slots
+
+    def runs(per_place: int, places: int) -> list:
+        return [SimpleNamespace(nsteps=1000 + p, speed=10.0 + p, contact_x0=np.zeros(4))
+                for p in range(places) for _ in range(per_place)]  # fmt: skip
+
+    assert _slots(32, runs(10, 18)) == 30  # three sets of ten at a time, never split
+    assert _slots(32, runs(100, 1)) == 25  # four full rounds, not three and a nearly empty one
+    assert _slots(32, runs(32, 3)) == 32
+    assert _slots(32, runs(1, 40)) == 32  # every run elsewhere: nothing to fit
+    assert _slots(32, runs(10, 1)) == 10 and _slots(3, runs(10, 2)) == 3
+
+
+def test_results_without_histories_keep_the_summary():
+    base = rc.presets.get("paper-example")
+    cases = [base.updated({"simulation.speed": 70.0, "irregularity.seed": s}) for s in (1, 2, 3, 4)]
+    seen = {}
+    light = simulate_many(cases, histories=False, on_result=lambda i, r: seen.setdefault(i, len(r.histories)))
+    full = simulate_many(cases)
+    assert all(r.histories == {} for r in light) and min(seen.values()) > 0  # on_result saw them
+    for a, b in zip(light, full):
+        _assert_same_summary(a.summary, b.summary)

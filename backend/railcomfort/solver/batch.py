@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections import Counter
+from collections.abc import Callable, Hashable, Sequence
 from typing import TypeVar
 
 from ..errors import SolveCancelled
@@ -43,12 +44,57 @@ DEFAULT_BATCH = 32
 ``benchmarks/throughput.py``; the study runner's chunks of 32 runs are one batch each)."""
 
 
-def work_chunks(items: Sequence[T], workers: int) -> list[list[T]]:
-    """``items`` in consecutive chunks for ``workers`` processes, each chunk one lockstep batch:
-    at most :data:`DEFAULT_BATCH` items, and small enough that every worker gets four chunks or
-    more (balance at the end of a study); at least one item each."""
-    size = max(1, min(DEFAULT_BATCH, math.ceil(len(items) / (4 * max(1, workers)))))
-    return [list(items[i : i + size]) for i in range(0, len(items), size)]
+CHUNK_RUNS = 4 * DEFAULT_BATCH
+"""Most runs in one chunk of :func:`work_chunks` when costs are given: a chunk reports its
+progress when it ends, so a large study reports every few lockstep batches."""
+
+
+def work_chunks(
+    items: Sequence[T],
+    workers: int,
+    cost: Callable[[T], float] | None = None,
+    place: Callable[[T], Hashable] | None = None,
+) -> list[list[T]]:
+    """``items`` in chunks for ``workers`` processes, each chunk solved by one ``simulate_many``.
+
+    Without ``cost``: consecutive chunks of at most :data:`DEFAULT_BATCH` items (one lockstep
+    batch), small enough that every worker gets four chunks or more; at least one item each.
+
+    With ``cost`` (an item's work, e.g. its time steps) and ``place`` (items with equal places
+    stand at the same wheel positions: same speed and start): chunks balanced by work. The items
+    of one place stay together (their batch shares the columns under the wheels; a place with
+    more than :data:`CHUNK_RUNS` items is cut into near-equal pieces), and the pieces go, dearest
+    first, to the cheapest chunk with room for them (the largest-first rule) among
+    ``max(workers, items / CHUNK_RUNS)`` chunks: one chunk per worker for a small study, each a
+    mix of long and short runs that one lockstep batch works through in lanes of slots (a slot
+    freed by a short run takes the next one). Chunks come dearest first."""
+    workers = max(1, workers)
+    if cost is None:
+        size = max(1, min(DEFAULT_BATCH, math.ceil(len(items) / (4 * workers))))
+        return [list(items[i : i + size]) for i in range(0, len(items), size)]
+    costs = [float(cost(item)) for item in items]
+    sets: dict[Hashable, list[int]] = {}
+    for i, item in enumerate(items):
+        sets.setdefault(place(item) if place is not None else i, []).append(i)
+    pieces: list[list[int]] = []
+    for members in sets.values():
+        parts = math.ceil(len(members) / CHUNK_RUNS)
+        bounds = [round(j * len(members) / parts) for j in range(parts + 1)]
+        pieces += [members[a:b] for a, b in zip(bounds, bounds[1:])]
+    pieces.sort(key=lambda piece: -sum(costs[i] for i in piece))
+    chunks: list[list[int]] = [[] for _ in range(max(workers, math.ceil(len(items) / CHUNK_RUNS)))]
+    spent = [0.0] * len(chunks)
+    for piece in pieces:
+        room = [j for j in range(len(chunks)) if len(chunks[j]) + len(piece) <= CHUNK_RUNS]
+        if not room:
+            chunks.append([])
+            spent.append(0.0)
+            room = [len(chunks) - 1]
+        j = min(room, key=lambda j: (spent[j], j))
+        chunks[j] += piece
+        spent[j] += sum(costs[i] for i in piece)
+    order = sorted((j for j in range(len(chunks)) if chunks[j]), key=lambda j: -spent[j])
+    return [[items[i] for i in chunks[j]] for j in order]
 
 
 def finish(system: System, raw: Raw, warnings: list[str], started: float) -> Result:
@@ -76,12 +122,32 @@ def _order(system: System, index: int) -> tuple:
     return (-system.nsteps, float(system.speed), tuple(float(x) for x in system.contact_x0), index)
 
 
+def _slots(k: int, systems: Sequence[System]) -> int:
+    """Slots for a batch of these runs, at most k, fitted to the usual number of runs that stand at
+    the same places (same speed and start: they end together). Ten such runs per speed: 30 slots,
+    not 32, so that a set that ends frees adjacent slots that the next set fills whole (sets never
+    split into groups that each need their own combined columns). A hundred: 25 slots, four full
+    rounds instead of three and a nearly empty fourth."""
+    k = min(k, len(systems))
+    set_sizes = Counter(_order(s, 0)[:3] for s in systems).values()
+    runs_in_sets_of: Counter = Counter()
+    for size in set_sizes:
+        runs_in_sets_of[size] += size
+    usual = max(runs_in_sets_of, key=lambda size: (runs_in_sets_of[size], size))
+    if usual < MIN_BATCH:
+        return k
+    if usual >= k:
+        return math.ceil(usual / math.ceil(usual / k))
+    return usual * (k // usual)
+
+
 def simulate_many(
     cases: Sequence[Case | dict],
     *,
     batch_size: int | None = None,
     controls: Sequence[SolveControl | None] | None = None,
     on_result: Callable[[int, Result], None] | None = None,
+    histories: bool = True,
 ) -> list[Result]:
     """Run many cases, in lockstep batches where they are compatible.
 
@@ -90,12 +156,16 @@ def simulate_many(
     cases : sequence of Case or dict
         The runs (dicts are validated as by ``simulate``).
     batch_size : int, optional
-        Slots per batch, k (default ``DEFAULT_BATCH``); 1 runs every case through ``simulate``.
+        Most slots per batch, k (default ``DEFAULT_BATCH``), fitted to the sets of runs at the
+        same places (see ``_slots``); 1 runs every case through ``simulate``.
     controls : sequence of SolveControl or None, optional
         One per case: its ``progress`` is updated and its ``cancel()`` is honoured every
         ``newmark.CHUNK_STEPS`` steps of the batch; cancelling one run does not stop the others.
     on_result : callable, optional
         ``on_result(i, result)`` as each run ends (not in input order).
+    histories : bool, optional
+        False: each Result is returned without its histories (they are dropped once
+        ``on_result`` has seen the run), so a chunk of many long runs holds summaries only.
 
     Returns
     -------
@@ -127,9 +197,11 @@ def simulate_many(
     results: list[Result | None] = [None] * len(cases)
 
     def done(i: int, res: Result) -> None:
-        results[i] = res
         if on_result is not None:
             on_result(i, res)
+        if not histories:
+            res.histories = {}
+        results[i] = res
 
     def cancelled(i: int, message: str) -> Result:
         return Result(case=cases[i], summary={"status": "cancelled", "message": message}, histories={},
@@ -155,7 +227,7 @@ def simulate_many(
             continue
         # pop() takes the longest first; runs at the same places (speed, start) next to each other
         waiting = sorted(members, key=lambda i: _order(built[i][0], i), reverse=True)
-        batch = Lockstep(built[waiting[-1]][0], min(k, len(members)))
+        batch = Lockstep(built[waiting[-1]][0], _slots(k, [built[i][0] for i in members]))
         while waiting or batch.busy:
             for slot in batch.free_slots():
                 if not waiting:

@@ -1,9 +1,9 @@
 """Running a study: the grid's runs in parallel worker processes, in batches, summaries back.
 
 A point is exactly the single run of its case (same ``simulate``). Runs go to the workers in
-chunks of runs at the same speed — they share the structure, the time step, the step count and
-the wheel positions, so a worker advances them together through
-:func:`railcomfort.solver.simulate_many` — and only the summaries come back: a
+chunks balanced by their time steps, the runs at one speed together — they share the structure,
+the time step, the step count and the wheel positions, so a worker advances them together
+through :func:`railcomfort.solver.simulate_many` — and only the summaries come back: a
 6480-run ensemble ships no histories between processes. Identical point cases (depth 0 at
 every placement, say) are solved once and their summary shared.
 """
@@ -18,6 +18,7 @@ from typing import Any
 
 from ..model.case import Case
 from ..solver.batch import work_chunks
+from ..solver.system import estimate
 from .grid import point_case, sweep_cases
 from .table import sweep_table
 
@@ -60,9 +61,7 @@ def _solve_chunk(case_jsons: list[str]) -> list[dict]:
     from .. import solver
 
     cases = [Case.model_validate_json(c) for c in case_jsons]
-    many = getattr(solver, "simulate_many", None)
-    results = many(cases) if many is not None else [solver.simulate(c) for c in cases]
-    return [r.summary for r in results]
+    return [r.summary for r in solver.simulate_many(cases, histories=False)]
 
 
 def sweep(
@@ -91,15 +90,17 @@ def sweep(
     workers = workers or os.cpu_count() or 1
     unique: dict[str, list[int]] = {}
     first: dict[str, str] = {}
-    speed_of: dict[str, float] = {}
+    steps_of: dict[str, float] = {}
     for p in points:
         key = p.case.solve_key()
         unique.setdefault(key, []).append(p.index)
-        first.setdefault(key, p.case.model_dump_json())
-        speed_of[key] = p.speed
-    # same speed together: a chunk's runs then have the same step count and the same wheel positions
-    # at every step, so a lockstep batch keeps every slot busy to the end
-    jobs = sorted(unique, key=lambda key: speed_of[key])
+        if key not in first:
+            first[key] = p.case.model_dump_json()
+            steps_of[key] = estimate(p.case).steps
+    # same speed together: runs with the same step count and the same wheel positions at every
+    # step share a lockstep batch's columns and keep its slots busy to the end; chunks balanced
+    # by time steps (a 5 m/s run costs 18 times a 90 m/s one)
+    jobs = sorted(unique, key=lambda key: (-steps_of[key], key))
     summaries: list[dict | None] = [None] * len(points)
     done = 0
 
@@ -112,7 +113,7 @@ def sweep(
         if on_point:
             on_point(done, len(points))
 
-    chunks = work_chunks(jobs, workers)
+    chunks = work_chunks(jobs, workers, cost=steps_of.__getitem__, place=steps_of.__getitem__)
     if executor is not None:
         futs = {executor.submit(_solve_chunk, [first[k] for k in chunk]): chunk for chunk in chunks}
         for fut in as_completed(futs):

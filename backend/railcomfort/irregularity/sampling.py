@@ -145,7 +145,7 @@ def trig_series(irregularity: Irregularity) -> TrigSeries:
     )
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=256)  # an ensemble's seeds (30 by default) and more
 def _series(spectrum: str, fra_class: int, wl_min: float, wl_max: float, n: int, seed: int) -> TrigSeries:
     irr = Irregularity(spectrum=spectrum, fra_class=fra_class, wavelength_min=wl_min, wavelength_max=wl_max)
     lo, hi = band_limits(irr)
@@ -390,7 +390,7 @@ def _windowed(irregularity: Irregularity, x: np.ndarray, case: Case | _Geometry 
     return r
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=4096)  # seeds × placements × lengths of a study: 30 × 3 in the seed study
 def _centre_cached(key: tuple, geometry: tuple[float, float, float]) -> float:
     spectrum, fra_class, wl_min, wl_max, n, seed, extent, taper, placement, length = key
     irr = Irregularity(

@@ -22,6 +22,7 @@ ENTRIES: dict[str, int] = {
     "operators": 8,  # the kernels' shared structure operators, per time step and Newmark constants
     "static": 32,  # the static state of a vehicle at its start position, per vehicle and profile there
     "midspan_flexibility": 1,  # K⁻¹·e_mid per span: the midspan influence lines
+    "static_midspan": 32,  # quasi-static midspan deflections along a run, per speed, start, loads and steps
 }
 """Entry name → how many keys it keeps."""
 

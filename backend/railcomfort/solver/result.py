@@ -158,14 +158,20 @@ def _static_midspan(system: System, n: int) -> np.ndarray:
         e[st.midspan_dof, np.arange(len(st.midspan_dof))] = 1.0
         return lu.solve(e)
 
-    cols = cached(st, "midspan_flexibility", None, flexibility)
-    xs = system.contact_x0[None, :] + system.speed * (np.arange(n) * system.dt)[:, None]
-    idx, shp = st.shape_at(xs.ravel())
-    out = np.zeros((n, len(st.midspan_dof)))
-    for k in range(len(st.midspan_dof)):
-        infl = np.einsum("ij,ij->i", shp, cols[:, k][idx]).reshape(xs.shape)
-        out[:, k] = infl @ system.static_force
-    return out
+    def deflections() -> np.ndarray:
+        cols = cached(st, "midspan_flexibility", None, flexibility)
+        xs = system.contact_x0[None, :] + system.speed * (np.arange(n) * system.dt)[:, None]
+        idx, shp = st.shape_at(xs.ravel())
+        out = np.zeros((n, len(st.midspan_dof)))
+        for k in range(len(st.midspan_dof)):
+            infl = np.einsum("ij,ij->i", shp, cols[:, k][idx]).reshape(xs.shape)
+            out[:, k] = infl @ system.static_force
+        out.setflags(write=False)
+        return out
+
+    # the same for every realisation, depth and placement at one speed
+    key = (system.contact_x0.tobytes(), float(system.speed), float(system.dt), n, system.static_force.tobytes())
+    return cached(st, "static_midspan", key, deflections)
 
 
 def _block_warnings(duration: float, window: str) -> list[str]:

@@ -185,3 +185,21 @@ def test_en12299_and_iso2631_words(value, cc, nmv, iso):
     assert comfort.CONTINUOUS_COMFORT_SCALE.rate(value) == cc
     assert comfort.NMV_SCALE.rate(value) == nmv
     assert comfort.ISO2631_COMFORT_SCALE.rate(value) == iso
+
+
+def test_a_blocks_columns_take_their_weighted_histories_from_the_block():
+    """One inverse FFT of the block gives every column's Wk and Wb history, equal to weighting
+    the column alone (comfort.wk_weighted / wb_weighted)."""
+    from railcomfort.comfort.registry import Signals
+
+    rng = np.random.default_rng(8)
+    block = np.column_stack([A, 0.5 * A + 0.02 * rng.standard_normal(A.size), np.full(A.size, 0.3)])
+    signals = Signals(block, DT)
+    for j in range(block.shape[1]):
+        col = signals.column(j)
+        alone = np.ascontiguousarray(block[:, j])
+        for got, ref in ((col.wk, comfort.wk_weighted(alone, DT)), (col.wb, comfort.wb_weighted(alone, DT))):
+            assert got.shape == alone.shape
+            assert np.abs(got - ref).max() <= 1e-12 * max(np.abs(ref).max(), 1e-300)
+    assert np.abs(signals.column(2).wk).max() < 1e-15  # a constant record weights to (round-off) zero
+    assert "wk" in signals.__dict__  # computed once, on the block

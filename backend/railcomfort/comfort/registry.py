@@ -42,7 +42,7 @@ from .running import (
     vdv,
 )
 from .sperling import sperling_from_spectrum
-from .weighting import WB_PARAMETERS, wb_weighted, wk_weighted
+from .weighting import WB_PARAMETERS, response_on_grid
 
 __all__ = [
     "INDICES",
@@ -105,6 +105,8 @@ class Signals:
             else displacement
         )
         self.sperling_method = sperling_method
+        self._block: Signals | None = None  # the block this record is a column of (``column``)
+        self._j = 0
 
     @property
     def duration(self) -> float:
@@ -140,15 +142,34 @@ class Signals:
         n = self.acceleration.shape[0]
         return np.where(self.constant, 0.0, wk_rms_from_spectrum(self.spectrum, n, self.dt))
 
+    def _weighted(self, weighting: str) -> np.ndarray:
+        """The record(s) weighted by the FFT method of :func:`~railcomfort.comfort.weighted` (EN
+        12299 constants for Wb), from the shared spectrum: the same operations as ``weighted``.
+        A column of a block takes its column of the block's."""
+        if self._block is not None:
+            return np.ascontiguousarray(getattr(self._block, weighting)[:, self._j])
+        n = self.acceleration.shape[0]
+        h = response_on_grid(weighting, "en12299", n, self.dt)
+        y = np.fft.irfft(self.spectrum * (h if self.spectrum.ndim == 1 else h[:, None]), n=n, axis=0)
+        return np.asfortranarray(y) if y.ndim == 2 else y
+
     @cached_property
     def wk(self) -> np.ndarray:
         """Wk-weighted acceleration [m/s²] (FFT method)."""
-        return wk_weighted(self.acceleration, self.dt)
+        return self._weighted("wk")
 
     @cached_property
     def wb(self) -> np.ndarray:
         """Wb-weighted acceleration [m/s²] (EN 12299 constants, FFT method)."""
-        return wb_weighted(self.acceleration, self.dt)
+        return self._weighted("wb")
+
+    def column(self, j: int) -> Signals:
+        """Record j of a block as a Signals of its own, whose weighted histories are the block's
+        columns (one inverse FFT of the block serves every column)."""
+        disp = self.displacement
+        one = Signals(self.acceleration[:, j], self.dt, None if disp is None else disp[:, j], self.sperling_method)
+        one._block, one._j = self, j  # noqa: SLF001 (the same class)
+        return one
 
     @cached_property
     def continuous_comfort(self) -> np.ndarray:
@@ -499,11 +520,7 @@ def evaluate_many(
     """
     k = acceleration.shape[1]
     block = Signals(acceleration, dt, displacement, sperling_method)
-    disp = block.displacement
-    columns = [
-        Signals(block.acceleration[:, j], dt, None if disp is None else disp[:, j], sperling_method)
-        for j in range(k)
-    ]
+    columns = [block.column(j) for j in range(k)]
     chosen = _chosen(names, displacement is not None)
     values: dict[str, list] = {}
     for index in chosen:

@@ -251,7 +251,7 @@ def weighted(
         raise ValueError(f"variant must be one of {', '.join(map(repr, WB_VARIANTS))}, got {variant!r}")
     x = a - a.mean()
     if method == "fft":
-        h = _response_on_grid(weighting, variant, x.size, step)
+        h = response_on_grid(weighting, variant, x.size, step)
         return np.fft.irfft(np.fft.rfft(x) * h, n=x.size)
     if method == "iir":
         from scipy.signal import bilinear_zpk, sosfilt, zpk2sos
@@ -337,7 +337,9 @@ def _sperling_polynomial(p: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def _response_on_grid(weighting: str, variant: str, n: int, dt: float) -> np.ndarray:
+def response_on_grid(weighting: str, variant: str, n: int, dt: float) -> np.ndarray:
+    """H on the rfft frequencies of an n-sample record (|H| on the Nyquist line), read-only and
+    cached (a run weights many records of one length): what :func:`weighted` multiplies by."""
     f = np.fft.rfftfreq(n, dt)
     if weighting == "wk":
         h = np.asarray(wk_response(f), dtype=complex)

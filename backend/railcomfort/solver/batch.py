@@ -40,8 +40,9 @@ runs cost more than they save (k = 2 runs at about 0.6× the single-run speed), 
 go through ``simulate`` one by one."""
 
 DEFAULT_BATCH = 32
-"""Slots per batch when ``batch_size`` is not given (about the best k of
-``benchmarks/throughput.py``; the study runner's chunks of 32 runs are one batch each)."""
+"""Most slots per batch when ``batch_size`` is not given (about the best k of
+``benchmarks/throughput.py``; each chunk of the study runner is one batch of this many slots or
+fewer, see ``_slots``)."""
 
 
 CHUNK_RUNS = 4 * DEFAULT_BATCH

@@ -39,7 +39,19 @@ export function go(name, params, query) {
   location.hash = href(name, params, query);
 }
 
+/**
+ * Call handler(route) now and whenever the hash changes. A hash already shown is not shown again:
+ * when the app starts (after its first requests) between a navigation and that navigation's
+ * hashchange event, the event would otherwise make a second view of the same route and destroy
+ * the first, each having read what it shows.
+ */
 export function onChange(handler) {
-  window.addEventListener("hashchange", () => handler(parse(location.hash)));
-  handler(parse(location.hash));
+  let shown = null;
+  const show = () => {
+    if (location.hash === shown) return;
+    shown = location.hash;
+    handler(parse(location.hash));
+  };
+  window.addEventListener("hashchange", show);
+  show();
 }

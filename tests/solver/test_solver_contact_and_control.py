@@ -206,3 +206,30 @@ def test_train_of_two_cars_reports_prefixed_names():
     assert len(res.summary["contact"]["min_force"]) == 8
     weight = G_ACC * 2 * (32000 + 2 * 3040 + 4 * 1000 + 3 * 2475)
     assert sum(res.summary["contact"]["static_force"]) == pytest.approx(weight, rel=1e-3)
+
+
+def test_every_location_history_is_its_vector_times_the_dof_histories():
+    # result._histories takes a location's motion from the DOFs its vector reads; it must equal
+    # the whole product q·c, for one-DOF locations (bit for bit) and for the car-body ends (z ∓ l·φ)
+    from railcomfort.solver.newmark import integrate
+    from railcomfort.solver.result import _histories
+
+    case = rc.presets.get("paper-example").updated(
+        {"vehicle.cars": 2, "track.approach_length": 45.0, "track.exit_length": 45.0, "simulation.speed": 40.0}
+    )
+    system = build_system(case)
+    raw = integrate(system)
+    n = raw.steps_done + 1
+    h, acc = _histories(system, raw, n)
+    disp = raw.uv[:n] - system.uv_ref[None, :]
+    two_dof = 0
+    for name, c in system.vehicle.locations.items():
+        two_dof += np.count_nonzero(c) > 1
+        for quantity, q in (("displacement", disp), ("velocity", raw.vv[:n]), ("acceleration", raw.av[:n])):
+            got, want = h[f"{name}_{quantity}"], q @ c
+            if np.count_nonzero(c) == 1:
+                np.testing.assert_array_equal(got, want, err_msg=f"{name}_{quantity}")
+            else:
+                np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.max(np.abs(want)), err_msg=name)
+        assert acc[name] is h[f"{name}_acceleration"]
+    assert two_dof >= 4  # the front and rear ends of both car bodies

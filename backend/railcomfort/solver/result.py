@@ -237,6 +237,17 @@ def _carriages(system: System, acc: dict[str, np.ndarray], masks: list[np.ndarra
     return out
 
 
+def _combination(q: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """q·c = Σ_j c_j·q[:, j] over the non-zero c_j only (q: one DOF's history per column)."""
+    nz = np.flatnonzero(c)
+    if nz.size == 0:
+        return np.zeros(q.shape[0])
+    out = q[:, nz[0]] * c[nz[0]]
+    for j in nz[1:]:
+        out += q[:, j] * c[j]
+    return out
+
+
 def _histories(system: System, raw: Raw, n: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """The run's named histories (docs/interfaces.md) and the accelerations the comfort part reads
     (``"_dof"``: every vehicle DOF; each location by name)."""
@@ -246,10 +257,11 @@ def _histories(system: System, raw: Raw, n: int) -> tuple[dict[str, np.ndarray],
     disp = uv - system.uv_ref[None, :]
     h: dict[str, np.ndarray] = {"time": t, "position": system.ref_x0 + system.speed * t}
     acc: dict[str, np.ndarray] = {"_dof": av}
+    # a location's motion q·c from the few DOFs it reads (most read one), not a product over all DOFs
+    quantities = {"displacement": disp, "velocity": vv, "acceleration": av}
     for name, c in ve.locations.items():
-        h[f"{name}_displacement"] = disp @ c
-        h[f"{name}_velocity"] = vv @ c
-        h[f"{name}_acceleration"] = av @ c
+        for quantity, q in quantities.items():
+            h[f"{name}_{quantity}"] = _combination(q, c)
         acc[name] = h[f"{name}_acceleration"]
     for i, cname in enumerate(ve.contact_names):
         pre, _, num = cname.rpartition(".")

@@ -233,3 +233,16 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
                 np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.max(np.abs(want)), err_msg=name)
         assert acc[name] is h[f"{name}_acceleration"]
     assert two_dof >= 4  # the front and rear ends of both car bodies
+
+
+def test_a_window_mask_is_read_as_the_slice_it_is():
+    from railcomfort.solver.result import _span
+
+    x = np.arange(10.0)
+    window = (x >= 3) & (x <= 6)
+    assert _span(window) == slice(3, 7)
+    assert np.array_equal(x[_span(window)], x[window])
+    gaps = (x == 2) | (x == 5)
+    assert _span(gaps) is gaps  # not contiguous: the mask itself
+    empty = np.zeros(10, bool)
+    assert _span(empty) is empty

@@ -188,6 +188,14 @@ def _block_warnings(duration: float, window: str) -> list[str]:
     ]
 
 
+def _span(mask: np.ndarray) -> slice | np.ndarray:
+    """A boolean mask as the slice it is when its True entries are contiguous (else the mask)."""
+    idx = np.flatnonzero(mask)
+    if idx.size and idx[-1] - idx[0] + 1 == idx.size:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return mask
+
+
 def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, prefix: str = "") -> dict | None:
     """Comfort at ``carriage_points`` seats along the body of the car whose names start with ``prefix``."""
     case = system.case
@@ -210,7 +218,11 @@ def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, pref
     # between the groups (constant beyond the outermost ones); all seats as the columns of one block
     eye = np.eye(len(groups))
     w = np.array([np.interp(s, sg[order], eye[g]) for g in range(len(groups))])  # (groups, seats)
-    seats = ac[mask][:, None] - aphi[mask][:, None] * s[None, :] + rel[mask] @ w
+    # built as (seats, samples) rows: its transpose, the (samples, seats) block, is column-major as
+    # the comfort block keeps it (no copy there); the window is a contiguous span of samples
+    rows = _span(mask)
+    a, phi = np.ascontiguousarray(ac[rows]), np.ascontiguousarray(aphi[rows])  # read once per seat
+    seats = (a[None, :] - s[:, None] * phi[None, :] + w.T @ rel[rows].T).T
     names = comfort.carriage_indices()  # the registry says which indices go along the carriage
     seat_values = comfort.evaluate_many(
         seats, system.dt, names=names, sperling_method=case.evaluation.sperling_method, ratings=False

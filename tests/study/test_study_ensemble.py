@@ -7,6 +7,7 @@ import pytest
 
 import railcomfort as rc
 from railcomfort.errors import CaseError
+from railcomfort.solver.batch import work_chunks
 from railcomfort.study import describe, parse_speeds, sweep, sweep_cases
 
 
@@ -156,3 +157,43 @@ def test_the_table_carries_the_bridge_checks_per_speed(ensemble):
         assert deck["value"][j] == pytest.approx(max(values))
         assert deck["passed"][j] is (max(values) <= deck["limit"])
         assert deck["governing"][j]["speed"] == v
+
+
+def test_a_study_in_worker_processes_reports_its_progress_run_by_run():
+    # two workers, one chunk each (a small study): the progress must still move as runs end,
+    # not only when a worker's whole chunk is back
+    calls = []
+    base = _small()
+    speeds = [20.0, 25.0, 30.0, 35.0]
+    res = sweep(
+        base, speeds=speeds, abruptness=[0.0007], placements=["peak"], samples=3, workers=2,
+        on_point=lambda done, total: calls.append((done, total)),
+    )  # fmt: skip
+    total = len(speeds) * 3
+    assert len(res.points) == total
+    # the runner's chunks for these 12 runs (four speeds of three): one per worker, so counting
+    # chunks alone would report twice
+    assert len(work_chunks(list(range(total)), 2, cost=lambda i: 4 - i // 3, place=lambda i: i // 3)) == 2
+    assert calls[-1] == (total, total)
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and all(t == total for _, t in calls)
+    assert len(set(done)) > 2, calls  # runs counted as they ended, inside the chunks
+
+
+def test_on_an_executor_the_chunks_are_made_for_its_workers():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from railcomfort.study.runner import _executor_workers
+
+    with ThreadPoolExecutor(max_workers=5) as pool:
+        assert _executor_workers(pool) == 5
+
+    class Client:
+        def nthreads(self):
+            return {"tcp://a": 2, "tcp://b": 4}
+
+    class ClientExecutor(ThreadPoolExecutor):
+        _client = Client()
+
+    with ClientExecutor(max_workers=1) as dask_like:
+        assert _executor_workers(dask_like) == 6

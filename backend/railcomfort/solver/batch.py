@@ -46,8 +46,8 @@ fewer, see ``_slots``)."""
 
 
 CHUNK_RUNS = 4 * DEFAULT_BATCH
-"""Most runs in one chunk of :func:`work_chunks` when costs are given: a chunk reports its
-progress when it ends, so a large study reports every few lockstep batches."""
+"""Most runs in one chunk of :func:`work_chunks` when costs are given: a remote task (Dask)
+reports its progress when it ends, so a large study reports every few lockstep batches."""
 
 
 def work_chunks(

@@ -10,9 +10,11 @@ every placement, say) are solved once and their summary shared.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
+import queue
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, as_completed, wait
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,11 +59,61 @@ class SweepResult:
         return solver.simulate(self.case_of(index))
 
 
-def _solve_chunk(case_jsons: list[str]) -> list[dict]:
+_RUN_ENDED: Any = None
+"""In a local worker process: the queue that takes ``(chunk, run)`` as each run of a chunk ends
+(set by :func:`_start_worker`), so that a study's progress moves run by run, not chunk by chunk."""
+
+
+def _start_worker(ended: Any) -> None:
+    global _RUN_ENDED
+    _RUN_ENDED = ended
+
+
+def _solve_chunk(case_jsons: list[str], chunk: int | None = None) -> list[dict]:
+    """A chunk's summaries, in a worker process or a remote task (no histories come back)."""
+    ended = _RUN_ENDED
+    on_result = None if chunk is None or ended is None else (lambda i, _res: ended.put((chunk, i)))
+    return [r.summary for r in _simulate_chunk(case_jsons, on_result)]
+
+
+def _simulate_chunk(case_jsons: list[str], on_result: Callable[[int, Any], None] | None) -> list:
+    """A chunk's Results without histories, ``on_result(i, result)`` as each run ends."""
     from .. import solver
 
     cases = [Case.model_validate_json(c) for c in case_jsons]
-    return [r.summary for r in solver.simulate_many(cases, histories=False)]
+    return solver.simulate_many(cases, histories=False, on_result=on_result)
+
+
+def _executor_workers(executor: Executor) -> int | None:
+    """How many tasks the executor runs at once, where it says: a Dask client's threads, a
+    process or thread pool's workers."""
+    client = getattr(executor, "_client", None)
+    if client is not None and hasattr(client, "nthreads"):
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # noqa: BLE001 - a client that cannot say: fall back to the local cores
+            return None
+    n = getattr(executor, "_max_workers", None)
+    return n if isinstance(n, int) and n > 0 else None
+
+
+def _drain(
+    runs_ended: Any,
+    ended: Callable[[int, int], None],
+    on_point: Callable[[int, int], None] | None,
+    done: Callable[[], int],
+    total: int,
+) -> None:
+    """Count the runs the workers reported as ended since the last look; report the progress once."""
+    before = done()
+    while True:
+        try:
+            c, i = runs_ended.get_nowait()
+        except queue.Empty:
+            break
+        ended(c, i)
+    if on_point and done() != before:
+        on_point(done(), total)
 
 
 def sweep(
@@ -79,15 +131,18 @@ def sweep(
 
     ``samples`` realisations per point (seeds ``irregularity.seed + i``); the table then holds
     ensemble statistics. ``on_point(done, total)`` is called as runs finish (the CLI's
-    progress line), counting every realisation. ``executor``: run the chunks there instead of
-    local processes, any ``concurrent.futures.Executor`` — on a Dask cluster,
+    progress line), counting every realisation: run by run in this process and in local worker
+    processes (they report each run's end as it happens, at most every 0.25 s here), chunk by
+    chunk on an executor. ``executor``: run the chunks there instead of local processes, any
+    ``concurrent.futures.Executor`` — on a Dask cluster,
     ``distributed.Client(address).get_executor()`` (a chunk of runs is one task; only the
-    summaries come back).
+    summaries come back); the chunks are then made for its workers (a Dask client's threads, a
+    pool's workers) unless ``workers`` says how many.
     """
     if not isinstance(case, Case):
         case = Case.model_validate(case)
     points = sweep_cases(case, speeds, abruptness, placements, parameters, samples)
-    workers = workers or os.cpu_count() or 1
+    workers = workers or (_executor_workers(executor) if executor is not None else None) or os.cpu_count() or 1
     unique: dict[str, list[int]] = {}
     first: dict[str, str] = {}
     steps_of: dict[str, float] = {}
@@ -102,30 +157,51 @@ def sweep(
     # by time steps (a 5 m/s run costs 18 times a 90 m/s one)
     jobs = sorted(unique, key=lambda key: (-steps_of[key], key))
     summaries: list[dict | None] = [None] * len(points)
+    chunks = work_chunks(jobs, workers, cost=steps_of.__getitem__, place=steps_of.__getitem__)
+    counted: set[tuple[int, int]] = set()  # (chunk, run) already counted in the progress
     done = 0
 
-    def finish(chunk: list[str], results: list[dict]) -> None:
+    def ended(c: int, i: int) -> None:
+        """Run i of chunk c has ended: its points count as done (once)."""
         nonlocal done
-        for key, summary in zip(chunk, results):
-            for i in unique[key]:
-                summaries[i] = summary
-                done += 1
+        if (c, i) not in counted:
+            counted.add((c, i))
+            done += len(unique[chunks[c][i]])
+
+    def finish(c: int, results: list[dict]) -> None:
+        for i, (key, summary) in enumerate(zip(chunks[c], results)):
+            for j in unique[key]:
+                summaries[j] = summary
+            ended(c, i)
         if on_point:
             on_point(done, len(points))
 
-    chunks = work_chunks(jobs, workers, cost=steps_of.__getitem__, place=steps_of.__getitem__)
-    if executor is not None:
-        futs = {executor.submit(_solve_chunk, [first[k] for k in chunk]): chunk for chunk in chunks}
+    def cases_of(c: int) -> list[str]:
+        return [first[k] for k in chunks[c]]
+
+    if executor is not None:  # progress by chunk (a remote task reports when it ends)
+        futs = {executor.submit(_solve_chunk, cases_of(c)): c for c in range(len(chunks))}
         for fut in as_completed(futs):
             finish(futs[fut], fut.result())
     elif workers == 1 or len(jobs) == 1:
-        for chunk in chunks:
-            finish(chunk, _solve_chunk([first[k] for k in chunk]))
+        for c in range(len(chunks)):
+
+            def one(i: int, _res: Any, c: int = c) -> None:
+                ended(c, i)
+                if on_point:
+                    on_point(done, len(points))
+
+            finish(c, [r.summary for r in _simulate_chunk(cases_of(c), one)])
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(_solve_chunk, [first[k] for k in chunk]): chunk for chunk in chunks}
-            for fut in as_completed(futs):
-                finish(futs[fut], fut.result())
+        runs_ended = multiprocessing.get_context().Queue()
+        with ProcessPoolExecutor(max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)) as pool:
+            futs: dict[Future, int] = {pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))}
+            pending = set(futs)
+            while pending:
+                finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                _drain(runs_ended, ended, on_point, lambda: done, len(points))
+                for fut in finished:
+                    finish(futs[fut], fut.result())
     finished = [(p.key, summaries[p.index]) for p in points]
     return SweepResult(
         speeds=[float(s) for s in speeds],

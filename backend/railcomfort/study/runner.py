@@ -97,25 +97,6 @@ def _executor_workers(executor: Executor) -> int | None:
     return n if isinstance(n, int) and n > 0 else None
 
 
-def _drain(
-    runs_ended: Any,
-    ended: Callable[[int, int], None],
-    on_point: Callable[[int, int], None] | None,
-    done: Callable[[], int],
-    total: int,
-) -> None:
-    """Count the runs the workers reported as ended since the last look; report the progress once."""
-    before = done()
-    while True:
-        try:
-            c, i = runs_ended.get_nowait()
-        except queue.Empty:
-            break
-        ended(c, i)
-    if on_point and done() != before:
-        on_point(done(), total)
-
-
 def sweep(
     case: Case,
     speeds: Sequence[float],
@@ -168,13 +149,16 @@ def sweep(
             counted.add((c, i))
             done += len(unique[chunks[c][i]])
 
+    def report() -> None:
+        if on_point:
+            on_point(done, len(points))
+
     def finish(c: int, results: list[dict]) -> None:
         for i, (key, summary) in enumerate(zip(chunks[c], results)):
             for j in unique[key]:
                 summaries[j] = summary
             ended(c, i)
-        if on_point:
-            on_point(done, len(points))
+        report()
 
     def cases_of(c: int) -> list[str]:
         return [first[k] for k in chunks[c]]
@@ -188,8 +172,7 @@ def sweep(
 
             def one(i: int, _res: Any, c: int = c) -> None:
                 ended(c, i)
-                if on_point:
-                    on_point(done, len(points))
+                report()
 
             finish(c, [r.summary for r in _simulate_chunk(cases_of(c), one)])
     else:
@@ -199,7 +182,14 @@ def sweep(
             pending = set(futs)
             while pending:
                 finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-                _drain(runs_ended, ended, on_point, lambda: done, len(points))
+                before = done
+                while True:  # the runs the workers reported as ended since the last look
+                    try:
+                        ended(*runs_ended.get_nowait())
+                    except queue.Empty:
+                        break
+                if done != before:
+                    report()
                 for fut in finished:
                     finish(futs[fut], fut.result())
     finished = [(p.key, summaries[p.index]) for p in points]

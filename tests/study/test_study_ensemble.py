@@ -174,10 +174,10 @@ def test_a_study_in_worker_processes_reports_its_progress_run_by_run():
     # the runner's chunks for these 12 runs (four speeds of three): one per worker, so counting
     # chunks alone would report twice
     assert len(work_chunks(list(range(total)), 2, cost=lambda i: 4 - i // 3, place=lambda i: i // 3)) == 2
-    assert calls[-1] == (total, total)
-    done = [d for d, _ in calls]
-    assert done == sorted(done) and all(t == total for _, t in calls)
-    assert len(set(done)) > 2, calls  # runs counted as they ended, inside the chunks
+    assert all(t == total for _, t in calls)
+    # every run counted as it ended, inside the chunks (the runs of one speed end in the same
+    # step, and a worker's chunk result can arrive before its last messages), each count once
+    assert [d for d, _ in calls] == list(range(1, total + 1)), calls
 
 
 def test_on_an_executor_the_chunks_are_made_for_its_workers():

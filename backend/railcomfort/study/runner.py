@@ -141,6 +141,7 @@ def sweep(
     chunks = work_chunks(jobs, workers, cost=steps_of.__getitem__, place=steps_of.__getitem__)
     counted: set[tuple[int, int]] = set()  # (chunk, run) already counted in the progress
     done = 0
+    reported = -1  # the count on_point last saw
 
     def ended(c: int, i: int) -> None:
         """Run i of chunk c has ended: its points count as done (once)."""
@@ -150,7 +151,10 @@ def sweep(
             done += len(unique[chunks[c][i]])
 
     def report() -> None:
-        if on_point:
+        """Tell on_point the count, once per new count."""
+        nonlocal reported
+        if on_point and done != reported:
+            reported = done
             on_point(done, len(points))
 
     def finish(c: int, results: list[dict]) -> None:
@@ -180,18 +184,28 @@ def sweep(
         with ProcessPoolExecutor(max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)) as pool:
             futs: dict[Future, int] = {pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))}
             pending = set(futs)
+
+            def take(wait_s: float) -> bool:
+                """Count one run a worker reported as ended (waiting up to wait_s); False if none came."""
+                try:
+                    ended(*(runs_ended.get(timeout=wait_s) if wait_s > 0 else runs_ended.get_nowait()))
+                except queue.Empty:
+                    return False
+                report()  # run by run, even when several ended since the last look
+                return True
+
             while pending:
                 finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-                before = done
-                while True:  # the runs the workers reported as ended since the last look
-                    try:
-                        ended(*runs_ended.get_nowait())
-                    except queue.Empty:
-                        break
-                if done != before:
-                    report()
+                while take(0.0):
+                    pass
                 for fut in finished:
-                    finish(futs[fut], fut.result())
+                    c = futs[fut]
+                    results = fut.result()
+                    # a chunk's result can overtake the queue's last messages of its runs: take
+                    # them first, so that its runs are not all counted at once
+                    while any((c, i) not in counted for i in range(len(chunks[c]))) and take(1.0):
+                        pass
+                    finish(c, results)
     finished = [(p.key, summaries[p.index]) for p in points]
     return SweepResult(
         speeds=[float(s) for s in speeds],

@@ -18,7 +18,8 @@ from railcomfort.solver.system import System
 
 
 def run(system: System, steps: int | None = None) -> dict[str, np.ndarray]:
-    """Integrate ``steps`` steps (default all); returns vehicle, contact and midspan histories."""
+    """Integrate ``steps`` steps (default all); returns vehicle, contact and midspan histories (the
+    midspan accelerations from the textbook update a_{n+1} = a0·(u_{n+1} − u_n) − a2·v_n − a3·a_n)."""
     if system.hertz:
         raise NotImplementedError("the reference implements the linear contact law only")
     case, st, ve = system.case, system.structure, system.vehicle
@@ -58,6 +59,7 @@ def run(system: System, steps: int | None = None) -> dict[str, np.ndarray]:
         "uv": [u[n:].copy()],
         "p": [system.p0.copy()],
         "mid": [u[st.midspan_dof].copy()],
+        "mid_a": [a[st.midspan_dof].copy()],
     }
     for step in range(steps):
         t1 = (step + 1) * dt
@@ -111,4 +113,5 @@ def run(system: System, steps: int | None = None) -> dict[str, np.ndarray]:
         hist["uv"].append(u[n:].copy())
         hist["p"].append(pout)
         hist["mid"].append(u[st.midspan_dof].copy())
+        hist["mid_a"].append(a[st.midspan_dof].copy())
     return {k: np.array(v_) for k, v_ in hist.items()}

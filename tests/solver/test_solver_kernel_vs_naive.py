@@ -55,6 +55,10 @@ def test_kernel_matches_naive_reference(updates):
     scale_p = np.abs(ref["p"]).max()
     assert np.abs(raw.contact_force[: steps + 1] - ref["p"]).max() <= 1e-7 * scale_p
     assert np.abs(raw.mid_u[: steps + 1] - ref["mid"]).max() <= 1e-8 * max(np.abs(ref["mid"]).max(), 1e-12)
+    # the kernel takes a = a0·u − x1 from the stored Newmark combination, the reference the
+    # textbook update; both amplify rounding of u by a0 = 1/(βΔt²): 2e-10 relative here
+    scale_a = max(np.abs(ref["mid_a"]).max(), 1e-12)
+    assert np.abs(raw.mid_a[: steps + 1] - ref["mid_a"]).max() <= 1e-8 * scale_a
     if "abruptness.depth" in str(updates):
         assert (ref["p"] == 0).any(), "the reference case must exercise contact loss"
 
@@ -67,6 +71,8 @@ def test_kernel_matches_naive_for_moving_forces_and_sprung_mass():
         steps = min(system.nsteps, 200)
         ref = naive_run(system, steps)
         assert np.abs(raw.mid_u[: steps + 1] - ref["mid"]).max() <= 1e-9 * np.abs(ref["mid"]).max(), name
+        scale_a = np.abs(ref["mid_a"]).max()
+        assert np.abs(raw.mid_a[: steps + 1] - ref["mid_a"]).max() <= 1e-8 * scale_a, name
 
 
 def test_contact_dashpot_matches_naive():

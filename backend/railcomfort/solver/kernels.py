@@ -12,11 +12,13 @@ slots whose wheels stand at the same places (no second substitution). Everything
 between runs (vehicle, wheel positions and irregularity, the contact state and its condensation,
 control flags, counters) lives in per-slot rows.
 
-Symbols map to docs/model.md §6: ``a0..a7`` are the Newmark constants, ``us/vs/as_`` the
-structure's displacement, velocity and acceleration, ``uv/vv/av`` the vehicle's, ``W`` the
-contact flexibility (vehicle + structure), ``d0`` the contact compression with every contact
-force zero, ``p`` the contact forces (+ pressing), ``f`` first f̂ and then A = K̂⁻¹·f̂, ``bv``
-first B = K̂_v⁻¹·f̂_v and then u_v. ``r`` indexes the slots (runs), ``a`` the spring contacts of
+Symbols map to docs/model.md §6: ``a0..a7`` are the Newmark constants, ``x1/x2`` the
+structure's Newmark combinations of displacement, velocity and acceleration (which stand for
+its velocity and acceleration), ``uv/vv/av`` the vehicle's displacement, velocity and
+acceleration, ``W`` the contact flexibility (vehicle + structure), ``d0`` the contact
+compression with every contact force zero, ``p`` the contact forces (+ pressing), ``f`` first
+f̂, then A = K̂⁻¹·f̂ and then the structure's displacement u, ``g`` the moving-force loads,
+``bv`` first B = K̂_v⁻¹·f̂_v and then u_v. ``r`` indexes the slots (runs), ``a`` the spring contacts of
 a run, ``i`` a contact point, ``b`` one of its four shape-function entries.
 
 Set ``NUMBA_DISABLE_JIT=1`` to run all of this as plain Python (debugging, coverage).
@@ -207,7 +209,7 @@ class Operators(NamedTuple):
     apply the non-zeros in the same order (a zero of the band adds nothing), so a run gives the
     same bits alone or in a batch. ``rx, rw, rt, rok`` describe the running surface (node
     positions [m], deflection and rotation DOFs, element-on-structure flags), ``mid`` the midspan
-    DOFs.
+    DOFs and ``midx`` (n,) the row of ``State.amid`` that holds DOF i's acceleration (−1: none).
     """
 
     coef: np.ndarray
@@ -233,6 +235,7 @@ class Operators(NamedTuple):
     rt: np.ndarray
     rok: np.ndarray
     mid: np.ndarray
+    midx: np.ndarray
 
 
 class Vehicles(NamedTuple):
@@ -280,10 +283,13 @@ class Control(NamedTuple):
 
 
 class State(NamedTuple):
-    """The evolving state. Structure (n, k): ``us, vs, as_`` and the Newmark combinations
-    ``x1 = a0·u + a2·v + a3·a``, ``x2 = a1·u + a4·v + a5·a``; ``f`` the right-hand side and then
-    A = K̂⁻¹·f̂. ``x1, x2, f`` are the interiors of ``x1p, x2p, fp`` (n + 2·bw, k), padded by bw
-    zero rows at both ends for the fixed-length band loops of one run. Vehicle (k, nv):
+    """The evolving state. Structure (n, k): the Newmark combinations ``x1 = a0·u + a2·v + a3·a``,
+    ``x2 = a1·u + a4·v + a5·a`` of the last step, which are all of its velocity and acceleration
+    the next step needs (a_{n+1} = a0·u_{n+1} − x1, v_{n+1} = a1·u_{n+1} − x2); ``f`` first f̂, then
+    A = K̂⁻¹·f̂ and at the end of the step u. ``x1, x2, f`` are the interiors of ``x1p, x2p, fp``
+    (n + 2·bw, k), padded by bw zero rows at both ends for the fixed-length band loops of one run.
+    ``g`` (n, k) the moving-force loads of the step, ``gl`` (n,) flags the rows that hold some
+    (both cleared as the solve takes them); ``amid`` (nmid, k) the midspan accelerations. Vehicle (k, nv):
     ``uv, vv, av``, ``bv`` = B = K̂_v⁻¹·f̂_v. Contacts (k, ns): forces ``p`` (and ``pt`` (ns, k),
     the same by contact, zero for empty slots), ``active`` set (linear law), compression ``dl`` and
     its rates ``dld, dldd`` (dashpot), Newton iterate ``delta`` (Hertz); wheel shape functions
@@ -292,15 +298,15 @@ class State(NamedTuple):
     wheels stand at the same places, slots ``seg[g]`` to ``seg[g+1]`` in group g; ``acc`` (k,) is
     scratch."""
 
-    us: np.ndarray
-    vs: np.ndarray
-    as_: np.ndarray
     x1p: np.ndarray
     x2p: np.ndarray
     fp: np.ndarray
     x1: np.ndarray
     x2: np.ndarray
     f: np.ndarray
+    g: np.ndarray
+    gl: np.ndarray
+    amid: np.ndarray
     uv: np.ndarray
     vv: np.ndarray
     av: np.ndarray
@@ -356,6 +362,15 @@ class Outputs(NamedTuple):
 # back substitution starts from z_i·D_i⁻¹ and subtracts L_ji·u_j for j descending.
 
 
+@njit(**_KERNEL)
+def _loads_band(g, gl, f):
+    """f ← the step's loads g for one run (1-D), which are cleared with their row flags."""
+    for i in range(f.shape[0]):
+        f[i] = g[i]
+        g[i] = 0.0
+        gl[i] = 0
+
+
 @njit(**_KERNEL, fastmath=_FAST)
 def _mass_damping_band(ops, x1p, x2p, f):
     """f += M·x1 + C·x2 for one run (x1p, x2p padded by bw zeros at both ends, 1-D): by diagonals
@@ -389,18 +404,25 @@ def _solve_band(ops, yp, start):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _solve_many(ops, x1, x2, y, acc, k):
-    """y ← K̂⁻¹·(y + M·x1 + C·x2) for the first k columns of y (n, slots): the structure's share of
-    f̂ and the forward substitution in one pass over the rows (row i of f̂ is complete before its
-    substitution), then the back substitution; row-oriented over the non-zeros of M, C and the
-    shared LDLᵀ, the innermost loops across the runs, each row accumulated in ``acc``."""
+def _solve_many(ops, x1, x2, g, gl, y, acc, k):
+    """y ← K̂⁻¹·(g + M·x1 + C·x2) for the first k columns of y (n, slots), taking the loads g (rows
+    flagged in ``gl``, cleared as they are taken): the structure's share of f̂ and the forward
+    substitution in one pass over the rows (row i of f̂ is complete before its substitution), then
+    the back substitution; row-oriented over the non-zeros of M, C and the shared LDLᵀ, the
+    innermost loops across the runs, each row accumulated in ``acc``."""
     n = y.shape[0]
     mp, mc, mm, cm = ops.mc_ptr, ops.mc_col, ops.mc_m, ops.mc_c
     rp, rc, rv = ops.lr_ptr, ops.lr_col, ops.lr_val
     cp, cr, cv, dinv = ops.lc_ptr, ops.lc_row, ops.lc_val, ops.dinv
     for i in range(n):
-        for r in range(k):
-            acc[r] = y[i, r]
+        if gl[i]:
+            gl[i] = 0
+            for r in range(k):
+                acc[r] = g[i, r]
+                g[i, r] = 0.0
+        else:
+            for r in range(k):
+                acc[r] = 0.0
         for e in range(mp[i], mp[i + 1]):
             j = mc[e]
             m = mm[e]
@@ -511,12 +533,12 @@ def _place(rx, rw, rt, rok, x, idx, shp, elem, r, i):
 @njit(**_KERNEL)
 def _predict(ops, veh, con, st, ctl, y1, y2, fv):
     """Stage predict, per run: B of the vehicle, the contact points' places at t_{n+1} and the
-    moving forces into f̂ (which the correct stage of the step before left zero).
+    moving forces into the loads g (which the solve of the step before left zero).
 
     The stages loop over the runs themselves and hand plain arrays to the helpers they call for
     each run and contact point: a call that takes the containers passes all their arrays."""
     rx, rw, rt, rok, dt = ops.rx, ops.rw, ops.rt, ops.rok, ops.dt
-    idx, shp, elem, f = st.idx, st.shp, st.elem, st.f
+    idx, shp, elem, g, gl = st.idx, st.shp, st.elem, st.g, st.gl
     nc = con.dof.shape[0]
     for r in range(ctl.nsteps.shape[0]):
         if not ctl.live[r]:
@@ -532,7 +554,8 @@ def _predict(ops, veh, con, st, ctl, y1, y2, fv):
                 for b in range(4):
                     d = idx[r, i, b]
                     if d >= 0:
-                        f[d, r] += shp[r, i, b] * con.force[r, i]
+                        g[d, r] += shp[r, i, b] * con.force[r, i]
+                        gl[d] = 1
 
 
 @njit(**_KERNEL)
@@ -643,8 +666,8 @@ def _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp):
 
 
 @njit(**_KERNEL)
-def _record_run(spr, cdof, force, mid, p, idx, shp, us, as_, uv, vv, av, out, row, r):
-    """Write slot r's state into output row ``row``."""
+def _record_run(spr, cdof, force, mid, midx, p, idx, shp, us, amid, uv, vv, av, out, row, r):
+    """Write slot r's state into output row ``row`` (``us`` the structure's displacements, (n, k))."""
     ns, nc, nv = spr.shape[0], cdof.shape[0], uv.shape[1]
     for a in range(ns):
         i = spr[a]
@@ -666,7 +689,7 @@ def _record_run(spr, cdof, force, mid, p, idx, shp, us, as_, uv, vv, av, out, ro
         out.av[r, row, i] = av[r, i]
     for m in range(mid.shape[0]):
         out.mid_u[r, row, m] = us[mid[m], r]
-        out.mid_a[r, row, m] = as_[mid[m], r]
+        out.mid_a[r, row, m] = amid[midx[mid[m]], r]
 
 
 @njit(**_KERNEL)
@@ -680,13 +703,14 @@ def _record(ops, con, st, out, ctl):
         ctl.step[r] += 1
         s = ctl.step[r]
         _record_run(
-            con.spring, con.dof, con.force, ops.mid, st.p, st.idx, st.shp, st.us, st.as_, st.uv, st.vv, st.av, out,
+            con.spring, con.dof, con.force, ops.mid, ops.midx, st.p, st.idx, st.shp, st.f, st.amid, st.uv, st.vv,
+            st.av, out,
             s - ctl.row0[r], r,
         )  # fmt: skip
         ctl.stats[r, ST_DONE] = s
         ctl.flags[r, 0] = s / ctl.nsteps[r]
         bad = (st.uv.shape[1] > 0 and not np.isfinite(st.uv[r, 0])) or (
-            st.us.shape[0] > 0 and not np.isfinite(st.us[0, r])
+            st.f.shape[0] > 0 and not np.isfinite(st.f[0, r])
         )
         if bad:
             ctl.stats[r, ST_STATUS] = STATUS_NONFINITE
@@ -772,13 +796,13 @@ def _group(con, st, cache, live, k):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _correct_one(coef, con, st, cache, us, vs, as_, f, x1, x2):
+def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
     """``_group`` and ``_correct_many`` for one run: the same operations in the same order as
-    straight loops along the structure (``us .. x2``: 1-D views of the slot's column of the
+    straight loops along the structure (``f .. amid``: 1-D views of the slot's column of the
     state), each wheel's combined column formed on the fly, not stored; a wheel without force
     adds nothing and is skipped."""
-    a0, a1, a2, a3, a4, a5, a6, a7 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7]
-    n = us.shape[0]
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    n = f.shape[0]
     spr, idx, shp, slots, cols = con.spring, st.idx, st.shp, st.slots, cache.cols
     for a in range(spr.shape[0]):
         pa = st.p[0, a]
@@ -797,27 +821,26 @@ def _correct_one(coef, con, st, cache, us, vs, as_, f, x1, x2):
         for j in range(n):
             h = c0 * col0[j] + c1 * col1[j] + c2 * col2[j] + c3 * col3[j]
             f[j] += pa * h
+    for m in range(mid.shape[0]):
+        amid[m] = a0 * f[mid[m]] - x1[mid[m]]
     for i in range(n):
         u1 = f[i]
-        anew = a0 * (u1 - us[i]) - a2 * vs[i] - a3 * as_[i]
-        v1 = vs[i] + a6 * as_[i] + a7 * anew
-        vs[i] = v1
-        as_[i] = anew
-        us[i] = u1
+        anew = a0 * u1 - x1[i]
+        v1 = a1 * u1 - x2[i]
         x1[i] = a0 * u1 + a2 * v1 + a3 * anew
         x2[i] = a1 * u1 + a4 * v1 + a5 * anew
-        f[i] = 0.0
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _correct_many(coef, st, ngroups, k):
+def _correct_many(coef, midx, st, ngroups, k):
     """u = A + Σ_a p_a·K̂⁻¹N_a (the response to the contact loads: each group's combined columns
     weighted by its runs' forces, a rank-ns update across the runs, four contacts per pass; ``pt``
-    and ``comb`` are zero-padded to a multiple of four), then the Newmark update fused with the next
-    step's x1, x2 for the first k columns; f is cleared for the next step's loads."""
-    a0, a1, a2, a3, a4, a5, a6, a7 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7]
-    n = st.us.shape[0]
-    us, vs, as_, f, x1, x2 = st.us, st.vs, st.as_, st.f, st.x1, st.x2
+    and ``comb`` are zero-padded to a multiple of four), left in f, then the Newmark update as the
+    next step's x1, x2 for the first k columns (a = a0·u − x1 and v = a1·u − x2 of the step's
+    x1, x2: no velocity or acceleration is stored), the midspan accelerations into ``amid``."""
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    n = st.f.shape[0]
+    f, x1, x2, amid = st.f, st.x1, st.x2, st.amid
     pt, comb, seg = st.pt, st.comb, st.seg
     for i in range(n):
         fi = f[i]
@@ -828,16 +851,16 @@ def _correct_many(coef, st, ngroups, k):
                 p0, p1, p2, p3 = pt[c], pt[c + 1], pt[c + 2], pt[c + 3]
                 for r in range(r0, r1):
                     fi[r] = fi[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+        m = midx[i]
+        if m >= 0:
+            for r in range(k):
+                amid[m, r] = a0 * f[i, r] - x1[i, r]
         for r in range(k):
             u1 = f[i, r]
-            anew = a0 * (u1 - us[i, r]) - a2 * vs[i, r] - a3 * as_[i, r]
-            v1 = vs[i, r] + a6 * as_[i, r] + a7 * anew
-            vs[i, r] = v1
-            as_[i, r] = anew
-            us[i, r] = u1
+            anew = a0 * u1 - x1[i, r]
+            v1 = a1 * u1 - x2[i, r]
             x1[i, r] = a0 * u1 + a2 * v1 + a3 * anew
             x2[i, r] = a1 * u1 + a4 * v1 + a5 * anew
-            f[i, r] = 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -849,7 +872,7 @@ def _load(ops, con, st, ctl, us0, uv0, vv0, av0, p0, r0, r, rail0):
     _clear(st, r)
     n = us0.shape[0]
     for i in range(n):
-        st.us[i, r] = us0[i]
+        st.f[i, r] = us0[i]
         st.x1[i, r] = a0 * us0[i] + a2 * 0.0 + a3 * 0.0
         st.x2[i, r] = a1 * us0[i] + a4 * 0.0 + a5 * 0.0
     for i in range(uv0.shape[0]):
@@ -884,10 +907,10 @@ def _load(ops, con, st, ctl, us0, uv0, vv0, av0, p0, r0, r, rail0):
 @njit(cache=True, nogil=True)
 def _clear(st, r):
     """Empty slot r: zero columns cost nothing numerically and cannot turn non-finite."""
-    for i in range(st.us.shape[0]):
-        st.us[i, r] = 0.0
-        st.vs[i, r] = 0.0
-        st.as_[i, r] = 0.0
+    for i in range(st.g.shape[0]):
+        st.g[i, r] = 0.0
+    for m in range(st.amid.shape[0]):
+        st.amid[m, r] = 0.0
     for i in range(st.fp.shape[0]):
         st.x1p[i, r] = 0.0
         st.x2p[i, r] = 0.0
@@ -930,9 +953,9 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     W, d0, ke, q, A, rhs, sel, hp = scr.W, scr.d0, scr.ke, scr.q, scr.A, scr.rhs, scr.sel, scr.hp
     y1, y2, fv = scr.y1, scr.y2, scr.fv
     # one slot: 1-D views of its column for the band loops (used only when k == 1)
-    n, npad = st.us.size, st.fp.size
-    x1p, x2p, fp, f = st.x1p.reshape(npad), st.x2p.reshape(npad), st.fp.reshape(npad), st.f.reshape(n)
-    one = (st.us.reshape(n), st.vs.reshape(n), st.as_.reshape(n), f, st.x1.reshape(n), st.x2.reshape(n))
+    n, npad = st.f.size, st.fp.size
+    x1p, x2p, fp, f, g = st.x1p.reshape(npad), st.x2p.reshape(npad), st.fp.reshape(npad), st.f.reshape(n), st.g.reshape(n)
+    one = (ops.mid, f, st.x1.reshape(n), st.x2.reshape(n), st.amid.reshape(st.amid.size))
     # the structure's loops stop after the last live slot: slots beyond it are empty (runs end only
     # at a return, and the caller fills the lowest free slots first), so they cost nothing
     width = 0
@@ -955,15 +978,16 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
         cache.clock[1] += 1
         _predict(ops, veh, con, st, ctl, y1, y2, fv)
         if k == 1:
+            _loads_band(g, st.gl, f)
             _mass_damping_band(ops, x1p, x2p, f)
             _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
         else:
-            _solve_many(ops, st.x1, st.x2, st.f, st.acc, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
+            _solve_many(ops, st.x1, st.x2, st.g, st.gl, st.f, st.acc, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
         _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp)
         if k == 1:  # correct
             _correct_one(ops.coef, con, st, cache, *one)
         else:
-            _correct_many(ops.coef, st, _group(con, st, cache, ctl.live, width), width)
+            _correct_many(ops.coef, ops.midx, st, _group(con, st, cache, ctl.live, width), width)
         if _record(ops, con, st, out, ctl):
             return it + 1
     return max_steps

@@ -171,7 +171,16 @@ def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
         rt=st.running_t.astype(np.int64),
         rok=st.running_ok.astype(np.bool_),
         mid=st.midspan_dof.astype(np.int64),
+        midx=_mid_rows(n, st.midspan_dof),
     )
+
+
+def _mid_rows(n: int, mid: np.ndarray) -> np.ndarray:
+    """(n,) the index among the midspan DOFs of each DOF (its first, if repeated), −1 for others."""
+    midx = -np.ones(n, dtype=np.int64)
+    for m, d in reversed(list(enumerate(np.asarray(mid, dtype=np.int64)))):
+        midx[d] = m
+    return midx
 
 
 def batch_key(system: System) -> tuple:
@@ -267,8 +276,8 @@ class Lockstep:
         z = lambda: np.zeros((n, k))  # noqa: E731
         x1p, x2p, fp = (np.zeros((n + 2 * bw, k)) for _ in range(3))
         self.st = kernels.State(
-            us=z(), vs=z(), as_=z(), x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n],
-            f=fp[bw : bw + n],
+            x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n], f=fp[bw : bw + n],
+            g=z(), gl=np.zeros(n, dtype=np.int8), amid=np.zeros((nmid, k)),
             uv=np.zeros((k, nv)), vv=np.zeros((k, nv)), av=np.zeros((k, nv)), bv=np.zeros((k, nv)),
             p=np.zeros((k, ns)), pt=np.zeros((ns4, k)), active=np.zeros((k, ns), dtype=np.bool_), dl=np.zeros((k, ns)),
             dld=np.zeros((k, ns)), dldd=np.zeros((k, ns)), delta=np.zeros((k, ns)),

@@ -29,3 +29,26 @@ def test_entries_are_bounded_least_recently_used_first_out():
     assert list(holder.cache["factor"]) == list(range(3, ENTRIES["factor"] + 3))
     with pytest.raises(KeyError, match="unknown solver cache entry"):
         cached(holder, "nonsense", 1, lambda: 1)
+
+
+def test_the_depths_and_placements_of_one_speed_and_seed_share_one_lead_in():
+    import numpy as np
+
+    base = rc.presets.get("paper-example").updated({"simulation.speed": 60.0, "irregularity.seed": 41})
+    plain = build_system(base)
+    entry = plain.structure.cache["lead_in"]
+    before = len(entry)
+    deep = build_system(
+        base.updated({"irregularity.abruptness.depth": 0.0012, "irregularity.abruptness.placement": "valley"})
+    )
+    assert len(entry) == before, "a defect on the bridge must not change the lead-in's key"
+    entry.clear()
+    fresh = build_system(base)  # computed again, not taken from the cache
+    for name in ("uv0", "vv0", "av0", "p0"):
+        assert np.array_equal(getattr(deep, name), getattr(fresh, name)), name
+        assert np.array_equal(getattr(plain, name), getattr(fresh, name)), name
+    other = build_system(base.updated({"irregularity.seed": 42}))  # another profile before the start
+    assert len(entry) == 2 and not np.array_equal(other.vv0, fresh.vv0)
+    # the cache hands out copies: changing a system's start state leaves the cached one
+    fresh.vv0[:] = 0.0
+    assert np.array_equal(build_system(base).vv0, plain.vv0)

@@ -3,6 +3,7 @@ under each wheel at each step, and the static equilibrium the run starts from.""
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -282,7 +283,7 @@ def build_system(case: Case) -> System:
         # start from the state the lead-in leaves: the vehicle has run over the profile before
         us0, uv_ref, p_ref = _static_cached(case, vehicle, structure, x0, np.zeros_like(r[0]), law)
         p_static = p_ref
-        uv0, vv0, av0, p0 = _run_lead_in(
+        uv0, vv0, av0, p0 = _lead_in_cached(
             case, vehicle, structure, x0, us0, uv_ref, p_ref, r_all[: nlead + 1], law
         )
     else:
@@ -313,6 +314,23 @@ def build_system(case: Case) -> System:
         vv0=vv0,
         av0=av0,
     )
+
+
+def _lead_in_cached(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law):
+    """The lead-in's end state, cached on the structure: the depths and placements of a defect on
+    the bridge leave the profile before the start as it is, so the points of one speed and seed
+    share one lead-in. The static state (``us0, uv_ref, p_ref``) follows from the vehicle, the
+    start and the structure, all in the key."""
+    sim = case.simulation
+    key = (
+        case.vehicle.model_dump_json(), case.passengers.model_dump_json(), x0.tobytes(),
+        sim.time_step, sim.newmark_gamma, sim.newmark_beta,
+        hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest(), r_lead.shape,
+    )  # fmt: skip
+    hit = cached(
+        structure, "lead_in", key, lambda: _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law)
+    )
+    return tuple(a.copy() for a in hit)
 
 
 def _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law):

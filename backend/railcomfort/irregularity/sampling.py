@@ -243,7 +243,9 @@ def abruptness_shape(abruptness: Abruptness, x: np.ndarray | float, centre: floa
     length = abruptness.length
     u = xa - centre + 0.5 * length
     inside = (u >= 0.0) & (u <= length)
-    r = np.where(inside, 0.5 * abruptness.depth * (1.0 - np.cos(2.0 * math.pi * u / length)), 0.0)
+    r = np.zeros_like(u)
+    ui = u[inside]  # the cosine only where the defect is (a run's wheels spend most steps elsewhere)
+    r[inside] = 0.5 * abruptness.depth * (1.0 - np.cos(2.0 * math.pi * ui / length))
     return float(r) if r.ndim == 0 else r
 
 

@@ -24,6 +24,7 @@ standard's text.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Literal
 
@@ -193,6 +194,7 @@ def _midspan_influence_integral(x: np.ndarray, span: float) -> np.ndarray:
     return np.where(x <= half, left(x), 2 * left(half) - left(span - x))
 
 
+@functools.lru_cache(maxsize=256)  # a function of its floats: a sweep's runs on one bridge ask for one
 def lm71_midspan_deflection(span: float, bending_stiffness: float, alpha: float = 1.0) -> float:
     """Largest static midspan deflection of a simply supported span under α·LM71 (one track) [m].
 

@@ -184,7 +184,8 @@ def simulate_many(
     group the longest runs start first, runs at the same places (speed and start position) in
     adjacent slots, and a finished run's slot is refilled at once, so slots idle only at the very
     end. Memory: the returned histories, plus per batch about
-    ``k·(256·n + 15·n)`` floats (cached columns, state, combined columns) for n structural DOFs.
+    ``k·(256 + 4 + c)·n`` floats for n structural DOFs (cached columns, the state x1, x2, f and
+    the loads, the combined columns of c = the spring contacts rounded up to four).
     """
     from . import simulate
 

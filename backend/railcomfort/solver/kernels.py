@@ -940,8 +940,8 @@ class Scratch(NamedTuple):
 def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     """Advance every live slot by up to ``max_steps`` Newmark steps in lockstep.
 
-    Each step: predict (per run: B and the wheels' places, moving forces into f̂; for all runs:
-    f̂ += M·x1 + C·x2), solve (A = K̂⁻¹·f̂ for all runs), contact solve (per run: W, d0, the law,
+    Each step: predict (per run: B and the wheels' places, moving forces into the loads g),
+    solve (for all runs: f̂ = g + M·x1 + C·x2 and A = K̂⁻¹·f̂), contact solve (per run: W, d0, the law,
     the vehicle's update), correct (the response to the contact loads from each group's combined
     columns and the Newmark update, for all runs), record (per run). One slot takes the band
     forms of the structure's operators, more slots the sparse forms across the runs: the same

@@ -33,6 +33,7 @@ serve: $(VENV)/.installed
 
 test: system-deps $(VENV)/.installed-test
 	$(VENV)/bin/ruff check backend tests benchmarks scripts docs
+	$(VENV)/bin/ruff format --check backend tests benchmarks scripts docs
 	$(PY) -m pytest -q
 
 lint: $(VENV)/.installed-test

@@ -32,7 +32,11 @@ def _code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
     """Lines of a function without its docstring."""
     length = node.end_lineno - node.lineno + 1
     first = node.body[0]
-    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+    if (
+        isinstance(first, ast.Expr)
+        and isinstance(first.value, ast.Constant)
+        and isinstance(first.value.value, str)
+    ):
         length -= first.end_lineno - first.lineno + 1
     return length
 
@@ -64,7 +68,9 @@ def main() -> int:
         print(f"{n:6d}  {room}")
     print(f"{total:6d}  total in {len(files)} files")
     code_long = sum(1 for _, code, _ in long_functions if code > LONG)
-    print(f"\nfunctions over {LONG} lines: {len(long_functions)} ({code_long} of them over {LONG} without the docstring)")
+    print(
+        f"\nfunctions over {LONG} lines: {len(long_functions)} ({code_long} of them over {LONG} without the docstring)"
+    )
     print(" lines   code  function")
     for length, code, name in sorted(long_functions, reverse=True):
         print(f"{length:6d} {code:6d}  {name}")

@@ -81,7 +81,9 @@ def test_checks_records(worked):
 def test_deflection_outside_the_figure_is_not_judged(worked):
     case, result, _ = worked
     fast = case.updated({"simulation": {"speed": 360 / 3.6}})
-    d = {c["name"]: c for c in checks(fast, result.summary, result.histories, case.simulation.time_step)}["deflection"]
+    d = {c["name"]: c for c in checks(fast, result.summary, result.histories, case.simulation.time_step)}[
+        "deflection"
+    ]
     assert d["passed"] is None and not d["in_figure"] and "A2.4.4.3.2(6)" in d["reason"]
 
 

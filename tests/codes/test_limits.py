@@ -60,7 +60,9 @@ def test_figure_a2_3_curves():
     # the peak of the 350 km/h curve, and linear in V between two curves
     assert limits.l_over_delta(65.1, 350 / 3.6) == pytest.approx(2648.0)
     mid = limits.l_over_delta(30.0, 265 / 3.6)
-    assert mid == pytest.approx((limits.l_over_delta(30.0, 250 / 3.6) + limits.l_over_delta(30.0, 280 / 3.6)) / 2)
+    assert mid == pytest.approx(
+        (limits.l_over_delta(30.0, 250 / 3.6) + limits.l_over_delta(30.0, 280 / 3.6)) / 2
+    )
     # below 120 km/h the lowest curve is used (the safe side)
     assert limits.l_over_delta(15.0, 80 / 3.6) == limits.l_over_delta(15.0, 120 / 3.6)
 

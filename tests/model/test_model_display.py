@@ -38,7 +38,11 @@ def test_every_field_carries_its_display_unit():
     speed = _field(schema, "simulation.speed")["x-display"]
     assert speed["unit"] == "km/h" and speed["factor"] * 72.0 == pytest.approx(20.0)
     assert _field(schema, "simulation.time_step")["x-display"]["unit"] == "ms"
-    assert _field(schema, "irregularity.abruptness.depth")["x-display"] == {"unit": "mm", "factor": 1e-3, "si": "m"}
+    assert _field(schema, "irregularity.abruptness.depth")["x-display"] == {
+        "unit": "mm",
+        "factor": 1e-3,
+        "si": "m",
+    }
 
 
 def test_relevance_rules_name_real_fields_and_allowed_values():

@@ -215,7 +215,12 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
     from railcomfort.solver.result import _histories
 
     case = rc.presets.get("paper-example").updated(
-        {"vehicle.cars": 2, "track.approach_length": 45.0, "track.exit_length": 45.0, "simulation.speed": 40.0}
+        {
+            "vehicle.cars": 2,
+            "track.approach_length": 45.0,
+            "track.exit_length": 45.0,
+            "simulation.speed": 40.0,
+        }
     )
     system = build_system(case)
     raw = integrate(system)

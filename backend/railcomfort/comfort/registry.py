@@ -167,7 +167,9 @@ class Signals:
         """Record j of a block as a Signals of its own, whose weighted histories are the block's
         columns (one inverse FFT of the block serves every column)."""
         disp = self.displacement
-        one = Signals(self.acceleration[:, j], self.dt, None if disp is None else disp[:, j], self.sperling_method)
+        one = Signals(
+            self.acceleration[:, j], self.dt, None if disp is None else disp[:, j], self.sperling_method
+        )
         one._block, one._j = self, j  # noqa: SLF001 (the same class)
         return one
 

@@ -453,7 +453,14 @@ def _solve_many(ops, x1, x2, g, gl, y, acc, k):
 @njit(**_KERNEL)
 def _column_miss(ops, cache, d):
     """Solve K̂⁻¹·e_d into a cache slot not used in the current tick and return the slot."""
-    cols, slot_of, dof_of, stamp, clock, pad = cache.cols, cache.slot_of, cache.dof_of, cache.stamp, cache.clock, cache.pad
+    cols, slot_of, dof_of, stamp, clock, pad = (
+        cache.cols,
+        cache.slot_of,
+        cache.dof_of,
+        cache.stamp,
+        cache.clock,
+        cache.pad,
+    )
     tick = clock[1]
     nslots = cols.shape[0]
     s = clock[0]
@@ -954,7 +961,13 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     y1, y2, fv = scr.y1, scr.y2, scr.fv
     # one slot: 1-D views of its column for the band loops (used only when k == 1)
     n, npad = st.f.size, st.fp.size
-    x1p, x2p, fp, f, g = st.x1p.reshape(npad), st.x2p.reshape(npad), st.fp.reshape(npad), st.f.reshape(n), st.g.reshape(n)
+    x1p, x2p, fp, f, g = (
+        st.x1p.reshape(npad),
+        st.x2p.reshape(npad),
+        st.fp.reshape(npad),
+        st.f.reshape(n),
+        st.g.reshape(n),
+    )
     one = (ops.mid, f, st.x1.reshape(n), st.x2.reshape(n), st.amid.reshape(st.amid.size))
     # the structure's loops stop after the last live slot: slots beyond it are empty (runs end only
     # at a return, and the caller fills the lowest free slots first), so they cost nothing

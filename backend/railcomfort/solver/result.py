@@ -170,7 +170,13 @@ def _static_midspan(system: System, n: int) -> np.ndarray:
         return out
 
     # the same for every realisation, depth and placement at one speed
-    key = (system.contact_x0.tobytes(), float(system.speed), float(system.dt), n, system.static_force.tobytes())
+    key = (
+        system.contact_x0.tobytes(),
+        float(system.speed),
+        float(system.dt),
+        n,
+        system.static_force.tobytes(),
+    )
     return cached(st, "static_midspan", key, deflections)
 
 

@@ -328,7 +328,10 @@ def _lead_in_cached(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, la
         hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest(), r_lead.shape,
     )  # fmt: skip
     hit = cached(
-        structure, "lead_in", key, lambda: _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law)
+        structure,
+        "lead_in",
+        key,
+        lambda: _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law),
     )
     return tuple(a.copy() for a in hit)
 

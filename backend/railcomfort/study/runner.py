@@ -123,7 +123,9 @@ def sweep(
     if not isinstance(case, Case):
         case = Case.model_validate(case)
     points = sweep_cases(case, speeds, abruptness, placements, parameters, samples)
-    workers = workers or (_executor_workers(executor) if executor is not None else None) or os.cpu_count() or 1
+    workers = (
+        workers or (_executor_workers(executor) if executor is not None else None) or os.cpu_count() or 1
+    )
     unique: dict[str, list[int]] = {}
     first: dict[str, str] = {}
     steps_of: dict[str, float] = {}
@@ -181,8 +183,12 @@ def sweep(
             finish(c, [r.summary for r in _simulate_chunk(cases_of(c), one)])
     else:
         runs_ended = multiprocessing.get_context().Queue()
-        with ProcessPoolExecutor(max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)) as pool:
-            futs: dict[Future, int] = {pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))}
+        with ProcessPoolExecutor(
+            max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)
+        ) as pool:
+            futs: dict[Future, int] = {
+                pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))
+            }
             pending = set(futs)
 
             def take(wait_s: float) -> bool:

@@ -252,9 +252,14 @@ def _kernel_law(law: ContactLaw | None, case: Case) -> tuple[bool, float]:
     return hertz, (law.g if hertz else hertz_constant(case.vehicle.contact.wheel_radius))
 
 
+def _vehicle_key(case: Case) -> tuple[str, str]:
+    """What identifies a run's vehicle in the solver's cache keys: its vehicle and passengers."""
+    return case.vehicle.model_dump_json(), case.passengers.model_dump_json()
+
+
 def _static_cached(case, vehicle, structure, x0, r0, law):
     """The static state, cached on the structure: a sweep starts every point from the same rest state."""
-    key = (case.vehicle.model_dump_json(), case.passengers.model_dump_json(), x0.tobytes(), r0.tobytes())
+    key = (*_vehicle_key(case), x0.tobytes(), r0.tobytes())
     hit = cached(structure, "static", key, lambda: _static(vehicle, structure, x0, r0, law))
     return tuple(a.copy() for a in hit)
 
@@ -323,7 +328,7 @@ def _lead_in_cached(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, la
     start and the structure, all in the key."""
     sim = case.simulation
     key = (
-        case.vehicle.model_dump_json(), case.passengers.model_dump_json(), x0.tobytes(),
+        *_vehicle_key(case), x0.tobytes(),
         sim.time_step, sim.newmark_gamma, sim.newmark_beta,
         hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest(), r_lead.shape,
     )  # fmt: skip

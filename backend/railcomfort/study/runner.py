@@ -113,8 +113,8 @@ def sweep(
     ``samples`` realisations per point (seeds ``irregularity.seed + i``); the table then holds
     ensemble statistics. ``on_point(done, total)`` is called as runs finish (the CLI's
     progress line), counting every realisation: run by run in this process and in local worker
-    processes (they report each run's end as it happens, at most every 0.25 s here), chunk by
-    chunk on an executor. ``executor``: run the chunks there instead of local processes, any
+    processes (they report each run's end as it happens; this process looks every 0.25 s and
+    counts every run it finds, one call each), chunk by chunk on an executor. ``executor``: run the chunks there instead of local processes, any
     ``concurrent.futures.Executor`` — on a Dask cluster,
     ``distributed.Client(address).get_executor()`` (a chunk of runs is one task; only the
     summaries come back); the chunks are then made for its workers (a Dask client's threads, a

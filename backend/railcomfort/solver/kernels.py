@@ -29,7 +29,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import config, literally, njit, typeof, types
+from numba.core import cgutils
+from numba.core.compiler_lock import global_compiler_lock
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 # Contraction (fused multiply-add) only: the loops across runs and along the band vectorise
 # without reassociation, and without it the band path (k = 1) rounds exactly as the batch path
@@ -45,6 +49,58 @@ _FAST_VEHICLE = {"reassoc", "contract", "nsz", "arcp"}
 # skip numba's reference counting: counting the references of every array of the containers at
 # every call cost about 10 ns per array, some 3 µs per step for a single run.
 _KERNEL = {"cache": True, "nogil": True, "_nrt": False}
+
+if config.DISABLE_JIT:
+
+    def _lanes(n):
+        """Scratch for n runs' values of one row (plain Python: an array)."""
+        return np.zeros(n)
+
+else:
+
+    @intrinsic
+    def _lanes(typingctx, n):
+        """Scratch for n runs' values of one row: a 1-D float64 array of compile-time length n on
+        the stack of the calling kernel. Being local, it overlaps no other array, and its
+        fixed-length loops keep it in vector registers."""
+        if not isinstance(n, types.IntegerLiteral):
+            return None
+        size = n.literal_value
+        aryty = types.Array(types.float64, 1, "C")
+
+        def codegen(context, builder, sig, args):
+            intp = lambda v: context.get_constant(types.intp, v)  # noqa: E731
+            data = cgutils.alloca_once(builder, context.get_value_type(types.float64), size=size)
+            ary = make_array(aryty)(context, builder)
+            populate_array(
+                ary, data=data, shape=[intp(size)], strides=[intp(8)], itemsize=intp(8), meminfo=None
+            )
+            return ary._getvalue()
+
+        return aryty(n), codegen
+
+
+def vectorised(kernel, *args):
+    """``kernel`` compiled (or loaded from numba's cache) for these arguments with LLVM's SLP
+    vectoriser on, which numba leaves off by default: it turns the fixed-length loops of the
+    ``_lanes`` scratch into vector code (the solve and correct stages of a batch take about half
+    the time). Only this compilation is affected: the setting is restored at once, under numba's
+    compiler lock, so no other compilation runs meanwhile. SLP only packs the same operations in
+    the same order into vector lanes (no reassociation is allowed here), so the bits do not change,
+    which the batch tests check against a run alone."""
+    if config.DISABLE_JIT:
+        return kernel
+    sig = tuple(typeof(a) for a in args)
+    if sig not in kernel.overloads:
+        with global_compiler_lock:
+            before = config.SLP_VECTORIZE
+            config.SLP_VECTORIZE = 1
+            try:
+                kernel.compile(sig)
+            finally:
+                config.SLP_VECTORIZE = before
+    return kernel
+
 
 # stats slots, per run
 ST_ITERS, ST_CHATTER, ST_MAXIT, ST_STATUS, ST_DONE, ST_COLSOLVES = 0, 1, 2, 3, 4, 5
@@ -283,20 +339,21 @@ class Control(NamedTuple):
 
 
 class State(NamedTuple):
-    """The evolving state. Structure (n, k): the Newmark combinations ``x1 = a0·u + a2·v + a3·a``,
+    """The evolving state. Structure (n, kc), one column per slot, kc = k for one slot and k rounded
+    up to a multiple of 8 for a batch (the loops across the runs take blocks of 8, 16 or 32
+    columns; the columns beyond the slots stay zero): the Newmark combinations ``x1 = a0·u + a2·v + a3·a``,
     ``x2 = a1·u + a4·v + a5·a`` of the last step, which are all of its velocity and acceleration
     the next step needs (a_{n+1} = a0·u_{n+1} − x1, v_{n+1} = a1·u_{n+1} − x2); ``f`` first f̂, then
     A = K̂⁻¹·f̂ and at the end of the step u. ``x1, x2, f`` are the interiors of ``x1p, x2p, fp``
-    (n + 2·bw, k), padded by bw zero rows at both ends for the fixed-length band loops of one run.
-    ``g`` (n, k) the moving-force loads of the step, ``gl`` (n,) flags the rows that hold some
-    (both cleared as the solve takes them); ``amid`` (nmid, k) the midspan accelerations. Vehicle (k, nv):
-    ``uv, vv, av``, ``bv`` = B = K̂_v⁻¹·f̂_v. Contacts (k, ns): forces ``p`` (and ``pt`` (ns, k),
+    (n + 2·bw, kc), padded by bw zero rows at both ends for the fixed-length band loops of one run.
+    ``g`` (n, kc) the moving-force loads of the step, ``gl`` (n,) flags the rows that hold some
+    (both cleared as the solve takes them); ``amid`` (nmid, kc) the midspan accelerations. Vehicle (k, nv):
+    ``uv, vv, av``, ``bv`` = B = K̂_v⁻¹·f̂_v. Contacts (k, ns): forces ``p`` (and ``pt`` (ns, kc),
     the same by contact, zero for empty slots), ``active`` set (linear law), compression ``dl`` and
     its rates ``dld, dldd`` (dashpot), Newton iterate ``delta`` (Hertz); wheel shape functions
     ``idx, shp`` and column slots ``slots`` (k, nc, 4), the element under each wheel ``elem``
     (k, nc). ``comb`` (k, ns, n) holds the combined columns K̂⁻¹·N_i of each group of slots whose
-    wheels stand at the same places, slots ``seg[g]`` to ``seg[g+1]`` in group g; ``acc`` (k,) is
-    scratch."""
+    wheels stand at the same places, slots ``seg[g]`` to ``seg[g+1]`` in group g."""
 
     x1p: np.ndarray
     x2p: np.ndarray
@@ -324,7 +381,6 @@ class State(NamedTuple):
     elem: np.ndarray
     comb: np.ndarray
     seg: np.ndarray
-    acc: np.ndarray
 
 
 class Columns(NamedTuple):
@@ -404,50 +460,94 @@ def _solve_band(ops, yp, start):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _solve_many(ops, x1, x2, g, gl, y, acc, k):
+def _solve_many(ops, x1, x2, g, gl, y, k):
     """y ← K̂⁻¹·(g + M·x1 + C·x2) for the first k columns of y (n, slots), taking the loads g (rows
-    flagged in ``gl``, cleared as they are taken): the structure's share of f̂ and the forward
-    substitution in one pass over the rows (row i of f̂ is complete before its substitution), then
-    the back substitution; row-oriented over the non-zeros of M, C and the shared LDLᵀ, the
-    innermost loops across the runs, each row accumulated in ``acc``."""
-    n = y.shape[0]
+    flagged in ``gl``, cleared as they are taken), in blocks of 32, 16 or 8 runs (``_solve_lanes``);
+    the arrays have a multiple of 8 columns, the columns beyond the runs zero."""
+    cap = y.shape[1]
+    r0 = 0
+    while r0 < k:
+        left = k - r0
+        if left > 16 and r0 + 32 <= cap:
+            _solve_lanes(ops, x1, x2, g, gl, y, r0, 32)
+            r0 += 32
+        elif left > 8 and r0 + 16 <= cap:
+            _solve_lanes(ops, x1, x2, g, gl, y, r0, 16)
+            r0 += 16
+        else:
+            _solve_lanes(ops, x1, x2, g, gl, y, r0, 8)
+            r0 += 8
+    for i in range(gl.shape[0]):
+        gl[i] = 0
+
+
+@njit(**_KERNEL, fastmath=_FAST)
+def _scale(yi, d, lanes):
+    """yi ← yi·d for ``lanes`` entries (a compile-time constant)."""
+    literally(lanes)
+    for r in range(lanes):
+        yi[r] = yi[r] * d
+
+
+@njit(**_KERNEL, fastmath=_FAST)
+def _solve_lanes(ops, x1, x2, g, gl, y, r0, lanes):
+    """``_solve_many`` for the ``lanes`` columns from r0 (a compile-time constant): the structure's
+    share of f̂ and the forward substitution in one pass over the rows (row i of f̂ is complete
+    before its substitution), the D⁻¹ scaling of each row once the rows after it no longer need
+    it unscaled, then the back substitution; row-oriented over the non-zeros of M, C and the
+    shared LDLᵀ. Each row accumulates in ``_lanes`` scratch (vector registers), the innermost
+    loops run across the runs with a fixed trip count: no overlap checks, no loop set-up per
+    non-zero. The scaled rows go to memory before the back substitution takes them up, so that
+    no contraction can fuse the scaling into its first subtraction (which would round
+    differently from the band form)."""
+    literally(lanes)
+    n, bw = y.shape[0], ops.bw
+    r1 = r0 + lanes
     mp, mc, mm, cm = ops.mc_ptr, ops.mc_col, ops.mc_m, ops.mc_c
     rp, rc, rv = ops.lr_ptr, ops.lr_col, ops.lr_val
     cp, cr, cv, dinv = ops.lc_ptr, ops.lc_row, ops.lc_val, ops.dinv
+    acc = _lanes(lanes)
     for i in range(n):
         if gl[i]:
-            gl[i] = 0
-            for r in range(k):
-                acc[r] = g[i, r]
-                g[i, r] = 0.0
+            gi = g[i, r0:r1]
+            for r in range(lanes):
+                acc[r] = gi[r]
+            for r in range(lanes):
+                gi[r] = 0.0
         else:
-            for r in range(k):
+            for r in range(lanes):
                 acc[r] = 0.0
         for e in range(mp[i], mp[i + 1]):
-            j = mc[e]
             m = mm[e]
             c = cm[e]
-            for r in range(k):
-                t = acc[r] + m * x1[j, r]
-                acc[r] = t + c * x2[j, r]
+            xa = x1[mc[e], r0:r1]
+            xb = x2[mc[e], r0:r1]
+            for r in range(lanes):
+                t = acc[r] + m * xa[r]
+                acc[r] = t + c * xb[r]
         for e in range(rp[i], rp[i + 1]):
-            j = rc[e]
             c = rv[e]
-            for r in range(k):
-                acc[r] -= c * y[j, r]
-        for r in range(k):
-            y[i, r] = acc[r]
+            yj = y[rc[e], r0:r1]
+            for r in range(lanes):
+                acc[r] -= c * yj[r]
+        yi = y[i, r0:r1]
+        for r in range(lanes):
+            yi[r] = acc[r]
+        if i >= bw:  # row i - bw is no longer needed unscaled (rows after i reach back to i + 1 - bw)
+            _scale(y[i - bw, r0:r1], dinv[i - bw], lanes)
+    for i in range(max(n - bw, 0), n):
+        _scale(y[i, r0:r1], dinv[i], lanes)
     for i in range(n - 1, -1, -1):
-        di = dinv[i]
-        for r in range(k):
-            acc[r] = y[i, r] * di
-        for e in range(cp[i + 1] - 1, cp[i] - 1, -1):
-            j = cr[e]
+        yi = y[i, r0:r1]
+        for r in range(lanes):
+            acc[r] = yi[r]
+        for e in range(cp[i], cp[i + 1]):
             c = cv[e]
-            for r in range(k):
-                acc[r] -= c * y[j, r]
-        for r in range(k):
-            y[i, r] = acc[r]
+            yj = y[cr[e], r0:r1]
+            for r in range(lanes):
+                acc[r] -= c * yj[r]
+        for r in range(lanes):
+            yi[r] = acc[r]
 
 
 @njit(**_KERNEL)
@@ -802,6 +902,18 @@ def _group(con, st, cache, live, k):
     return g + 1
 
 
+@njit(**_KERNEL, fastmath=False)
+def _newmark(a0, a1, a2, a3, a4, a5, u1, x1, x2):
+    """The structure's Newmark update of one entry: (a, x1, x2) of the new step from its u and the
+    step's x1, x2 (a = a0·u − x1, v = a1·u − x2). Compiled without contraction (``fastmath=False``
+    set, so that it does not inherit its caller's flags), so that every loop that calls it rounds
+    alike, whatever the loop shares between its expressions (whether a0·u is fused would
+    otherwise depend on how often the loop reuses the product)."""
+    anew = a0 * u1 - x1
+    v1 = a1 * u1 - x2
+    return anew, a0 * u1 + a2 * v1 + a3 * anew, a1 * u1 + a4 * v1 + a5 * anew
+
+
 @njit(**_KERNEL, fastmath=_FAST)
 def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
     """``_group`` and ``_correct_many`` for one run: the same operations in the same order as
@@ -829,45 +941,76 @@ def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
             h = c0 * col0[j] + c1 * col1[j] + c2 * col2[j] + c3 * col3[j]
             f[j] += pa * h
     for m in range(mid.shape[0]):
-        amid[m] = a0 * f[mid[m]] - x1[mid[m]]
+        amid[m] = _newmark(a0, a1, a2, a3, a4, a5, f[mid[m]], x1[mid[m]], x2[mid[m]])[0]
     for i in range(n):
-        u1 = f[i]
-        anew = a0 * u1 - x1[i]
-        v1 = a1 * u1 - x2[i]
-        x1[i] = a0 * u1 + a2 * v1 + a3 * anew
-        x2[i] = a1 * u1 + a4 * v1 + a5 * anew
+        _, x1[i], x2[i] = _newmark(a0, a1, a2, a3, a4, a5, f[i], x1[i], x2[i])
 
 
 @njit(**_KERNEL, fastmath=_FAST)
 def _correct_many(coef, midx, st, ngroups, k):
+    """Stage correct for the first k columns, in blocks of 32, 16 or 8 runs (``_correct_lanes``;
+    the state has a multiple of 8 columns, the columns beyond the runs zero)."""
+    cap = st.f.shape[1]
+    r0 = 0
+    while r0 < k:
+        left = k - r0
+        if left > 16 and r0 + 32 <= cap:
+            _correct_lanes(coef, midx, st, ngroups, r0, 32)
+            r0 += 32
+        elif left > 8 and r0 + 16 <= cap:
+            _correct_lanes(coef, midx, st, ngroups, r0, 16)
+            r0 += 16
+        else:
+            _correct_lanes(coef, midx, st, ngroups, r0, 8)
+            r0 += 8
+
+
+@njit(**_KERNEL, fastmath=_FAST)
+def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
     """u = A + Σ_a p_a·K̂⁻¹N_a (the response to the contact loads: each group's combined columns
     weighted by its runs' forces, a rank-ns update across the runs, four contacts per pass; ``pt``
     and ``comb`` are zero-padded to a multiple of four), left in f, then the Newmark update as the
-    next step's x1, x2 for the first k columns (a = a0·u − x1 and v = a1·u − x2 of the step's
-    x1, x2: no velocity or acceleration is stored), the midspan accelerations into ``amid``."""
+    next step's x1, x2 (a = a0·u − x1 and v = a1·u − x2 of the step's x1, x2: no velocity or
+    acceleration is stored), the midspan accelerations into ``amid``; for the ``lanes`` columns
+    from r0 (a compile-time constant). Each row is read into ``_lanes`` scratch, updated there and
+    written back, so that no loop both reads and writes the state's arrays."""
+    literally(lanes)
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = st.f.shape[0]
-    f, x1, x2, amid = st.f, st.x1, st.x2, st.amid
+    r1 = r0 + lanes
     pt, comb, seg = st.pt, st.comb, st.seg
+    t, u, w1, w2, acc = _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes)
     for i in range(n):
-        fi = f[i]
-        for g in range(ngroups):
-            r0, r1 = seg[g], seg[g + 1]
+        fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
+        for r in range(lanes):
+            t[r] = fi[r]
+        for g in range(ngroups):  # a group's slots: a variable range, so t stays in memory
+            # unsigned bounds: no negative-index handling, so that the loop vectorises
+            lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
             for c in range(0, pt.shape[0], 4):
                 h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
-                p0, p1, p2, p3 = pt[c], pt[c + 1], pt[c + 2], pt[c + 3]
-                for r in range(r0, r1):
-                    fi[r] = fi[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+                p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
+                for r in range(lo, hi):
+                    t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+        for r in range(lanes):
+            u[r] = t[r]
+        for r in range(lanes):
+            w1[r] = x1i[r]
+        for r in range(lanes):
+            w2[r] = x2i[r]
+        for r in range(lanes):
+            acc[r], w1[r], w2[r] = _newmark(a0, a1, a2, a3, a4, a5, u[r], w1[r], w2[r])
         m = midx[i]
         if m >= 0:
-            for r in range(k):
-                amid[m, r] = a0 * f[i, r] - x1[i, r]
-        for r in range(k):
-            u1 = f[i, r]
-            anew = a0 * u1 - x1[i, r]
-            v1 = a1 * u1 - x2[i, r]
-            x1[i, r] = a0 * u1 + a2 * v1 + a3 * anew
-            x2[i, r] = a1 * u1 + a4 * v1 + a5 * anew
+            am = st.amid[m, r0:r1]
+            for r in range(lanes):
+                am[r] = acc[r]
+        for r in range(lanes):
+            fi[r] = u[r]
+        for r in range(lanes):
+            x1i[r] = w1[r]
+        for r in range(lanes):
+            x2i[r] = w2[r]
 
 
 @njit(cache=True, nogil=True)
@@ -995,7 +1138,7 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
             _mass_damping_band(ops, x1p, x2p, f)
             _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
         else:
-            _solve_many(ops, st.x1, st.x2, st.g, st.gl, st.f, st.acc, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
+            _solve_many(ops, st.x1, st.x2, st.g, st.gl, st.f, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
         _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp)
         if k == 1:  # correct
             _correct_one(ops.coef, con, st, cache, *one)

@@ -131,15 +131,18 @@ def operators(system: System) -> kernels.Operators:
 def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
     L, Lt, D, mb, cb, bw = factorised(st, coef)
     n = st.ndof
-    # strictly lower non-zeros of L: by column (column j holds L[j+k, j] = Lt[j, k], k = 1..bw,
-    # rows ascending) and by row (row i holds L[i, i-k] = L[i, k], columns ascending)
-    keep = Lt[:, 1:] != 0.0
-    rows = np.arange(n)[:, None] + np.arange(1, bw + 1)[None, :]
-    lc_ptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).astype(np.int64)
+    # strictly lower non-zeros of L: by column (column j holds L[j+k, j] = Lt[j, k], rows
+    # descending, k = bw..1: the order the back substitution takes them) and by row (row i holds
+    # L[i, i-k] = L[i, k], columns ascending); indices unsigned, which spares the kernel numba's
+    # negative-index handling at every non-zero
+    upper = Lt[:, 1:][:, ::-1]  # column j: L[j+bw, j], ..., L[j+1, j]
+    keep = upper != 0.0
+    rows = np.arange(n)[:, None] + np.arange(bw, 0, -1)[None, :]
+    lc_ptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).astype(np.uint64)
     lower = L[:, 1:][:, ::-1]  # row i: L[i, i-bw], ..., L[i, i-1]
     kept = lower != 0.0
     cols = np.arange(n)[:, None] - np.arange(bw, 0, -1)[None, :]
-    lr_ptr = np.concatenate([[0], np.cumsum(kept.sum(axis=1))]).astype(np.int64)
+    lr_ptr = np.concatenate([[0], np.cumsum(kept.sum(axis=1))]).astype(np.uint64)
     # M and C on the union of their patterns, by rows, columns ascending
     union = (abs(sp.csr_matrix(st.mass)) + abs(sp.csr_matrix(st.damping))).tocsr()
     union.sum_duplicates()
@@ -157,13 +160,13 @@ def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
         md=np.ascontiguousarray(mb.T, dtype=float),
         cd=np.ascontiguousarray(cb.T, dtype=float),
         lr_ptr=lr_ptr,
-        lr_col=cols[kept].astype(np.int64),
+        lr_col=cols[kept].astype(np.uint64),
         lr_val=lower[kept].astype(float),
         lc_ptr=lc_ptr,
-        lc_row=rows[keep].astype(np.int64),
-        lc_val=Lt[:, 1:][keep].astype(float),
-        mc_ptr=union.indptr.astype(np.int64),
-        mc_col=ucol,
+        lc_row=rows[keep].astype(np.uint64),
+        lc_val=upper[keep].astype(float),
+        mc_ptr=union.indptr.astype(np.uint64),
+        mc_col=ucol.astype(np.uint64),
         mc_m=mb[urow, ucol - urow + bw].astype(float),
         mc_c=cb[urow, ucol - urow + bw].astype(float),
         rx=st.running_x.astype(float),
@@ -173,6 +176,26 @@ def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
         mid=st.midspan_dof.astype(np.int64),
         midx=_mid_rows(n, st.midspan_dof),
     )
+
+
+_VECTORISED: set[tuple[bool, bool]] = set()
+"""The kinds of Lockstep (direct, one slot) whose kernel this process has compiled or loaded
+through ``kernels.vectorised``: typing the arguments again costs about 1 ms."""
+
+
+def _staggered(count: int, rows: int, cols: int) -> list[np.ndarray]:
+    """``count`` zero (rows, cols) arrays in one block, each starting on a 64-byte boundary (a
+    cache line: no vector load across two lines when cols is a multiple of 8) and about 1.3 kB
+    further into a 4 kB page than the one before. Separate large arrays start wherever the
+    allocator puts them, often 16 bytes into a page, with row i of each at the same low address
+    bits: the solve of a batch of 32 then took 1.6 to 2.4 µs per run-step from one process to
+    the next, and mostly 1.5 to 1.7 µs laid out like this."""
+    pad = -(-1344 // (8 * cols))  # rows between two arrays
+    size = count * (rows + pad) * cols
+    raw = np.zeros(size + 8)
+    start = (-raw.ctypes.data % 64) // 8
+    block = raw[start : start + size].reshape(count * (rows + pad), cols)
+    return [block[j * (rows + pad) : j * (rows + pad) + rows] for j in range(count)]
 
 
 def _mid_rows(n: int, mid: np.ndarray) -> np.ndarray:
@@ -273,17 +296,18 @@ class Lockstep:
         )  # fmt: skip
         bw = self.ops.bw
         ns4 = -(-ns // 4) * 4  # the correct stage takes the contacts four at a time (zero-padded)
-        z = lambda: np.zeros((n, k))  # noqa: E731
-        x1p, x2p, fp = (np.zeros((n + 2 * bw, k)) for _ in range(3))
+        kc = 1 if k == 1 else -(-k // 8) * 8  # the batch loops take blocks of 8, 16 or 32 columns
+        z = lambda: np.zeros((n, kc))  # noqa: E731
+        x1p, x2p, fp = _staggered(3, n + 2 * bw, kc)
         self.st = kernels.State(
             x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n], f=fp[bw : bw + n],
-            g=z(), gl=np.zeros(n, dtype=np.int8), amid=np.zeros((nmid, k)),
+            g=z(), gl=np.zeros(n, dtype=np.int8), amid=np.zeros((nmid, kc)),
             uv=np.zeros((k, nv)), vv=np.zeros((k, nv)), av=np.zeros((k, nv)), bv=np.zeros((k, nv)),
-            p=np.zeros((k, ns)), pt=np.zeros((ns4, k)), active=np.zeros((k, ns), dtype=np.bool_), dl=np.zeros((k, ns)),
+            p=np.zeros((k, ns)), pt=np.zeros((ns4, kc)), active=np.zeros((k, ns), dtype=np.bool_), dl=np.zeros((k, ns)),
             dld=np.zeros((k, ns)), dldd=np.zeros((k, ns)), delta=np.zeros((k, ns)),
             idx=np.zeros((k, nc, 4), dtype=np.int64), shp=np.zeros((k, nc, 4)),
             slots=np.zeros((k, nc, 4), dtype=np.int64), elem=-np.ones((k, nc), dtype=np.int64),
-            comb=np.zeros((k, ns4, n)), seg=np.zeros(k + 1, dtype=np.int64), acc=np.zeros(k),
+            comb=np.zeros((k, ns4, n)), seg=np.zeros(k + 1, dtype=np.int64),
         )  # fmt: skip
         # a run uses about 256 columns (its wheels' DOFs over the vehicle's length); runs at the
         # same positions share them
@@ -377,18 +401,7 @@ class Lockstep:
             if run.control is not None:
                 ctl.flags[s, 1] = run.control.array[1]
         t0 = time.perf_counter()
-        kernels._advance(
-            self.ops,
-            self.veh,
-            self.con,
-            self.rr,
-            ctl,
-            self.st,
-            self.cache,
-            self.out,
-            self.scratch,
-            self.chunk,
-        )
+        self._kernel()
         share = (time.perf_counter() - t0) / max(len(live), 1)
         ended = []
         for s in live:
@@ -410,7 +423,15 @@ class Lockstep:
     def _advance_direct(self) -> list[tuple[_Run, Raw]]:
         run = self.runs[0]
         t0 = time.perf_counter()
-        kernels._advance(
+        self._kernel()
+        run.kernel_seconds = time.perf_counter() - t0
+        self.runs[0] = None
+        return [(run, self._raw(0, run))]
+
+    def _kernel(self) -> None:
+        """One call of ``kernels._advance`` on this batch (compiled with the vectoriser at the
+        first call, see ``kernels.vectorised``)."""
+        args = (
             self.ops,
             self.veh,
             self.con,
@@ -422,9 +443,11 @@ class Lockstep:
             self.scratch,
             self.chunk,
         )
-        run.kernel_seconds = time.perf_counter() - t0
-        self.runs[0] = None
-        return [(run, self._raw(0, run))]
+        kind = (self.direct, self.k == 1)  # the argument types follow from these
+        if kind not in _VECTORISED:
+            kernels.vectorised(kernels._advance, *args)
+            _VECTORISED.add(kind)
+        kernels._advance(*args)
 
     def _raw(self, s: int, run: _Run) -> Raw:
         stats = self.ctl.stats[s]

@@ -459,26 +459,28 @@ def _solve_band(ops, yp, start):
             yp[bw + i - k] -= lb[i, k] * yi
 
 
-@njit(**_KERNEL, fastmath=_FAST)
-def _solve_many(ops, x1, x2, g, gl, y, k):
-    """y ← K̂⁻¹·(g + M·x1 + C·x2) for the first k columns of y (n, slots), taking the loads g (rows
-    flagged in ``gl``, cleared as they are taken), in blocks of 32, 16 or 8 runs (``_solve_lanes``);
-    the arrays have a multiple of 8 columns, the columns beyond the runs zero."""
-    cap = y.shape[1]
-    r0 = 0
-    while r0 < k:
-        left = k - r0
-        if left > 16 and r0 + 32 <= cap:
-            _solve_lanes(ops, x1, x2, g, gl, y, r0, 32)
-            r0 += 32
-        elif left > 8 and r0 + 16 <= cap:
-            _solve_lanes(ops, x1, x2, g, gl, y, r0, 16)
-            r0 += 16
-        else:
-            _solve_lanes(ops, x1, x2, g, gl, y, r0, 8)
-            r0 += 8
-    for i in range(gl.shape[0]):
-        gl[i] = 0
+@njit(**_KERNEL)
+def _block_width(r0, k, cap):
+    """How many columns the block of runs from r0 takes: 32 while more than 16 of the first k
+    slots are left, 16 while more than 8 are, else 8; within the cap columns of the state (a
+    multiple of 8). Blocks of 16 for 32 runs (which would keep a block's x1, x2 and f in a core's
+    level-2 cache through a step) measured 15–20 % slower per run-step."""
+    if k - r0 > 16 and r0 + 32 <= cap:
+        return 32
+    if k - r0 > 8 and r0 + 16 <= cap:
+        return 16
+    return 8
+
+
+@njit(**_KERNEL)
+def _block(ops, veh, con, rr, ctl, st, cache, scr, r0, k, lanes):
+    """Stages solve, contact solve and correct of one step for the block of ``lanes`` columns from
+    r0 (a compile-time constant; the runs among the first k slots)."""
+    literally(lanes)
+    r1 = min(r0 + lanes, k)
+    _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, lanes)
+    _contact(ops, veh, con, st, cache, rr, ctl, scr, r0, r1)
+    _correct_lanes(ops.coef, ops.midx, st, _group(con, st, cache, ctl.live, r0, r1), r0, lanes)
 
 
 @njit(**_KERNEL, fastmath=_FAST)
@@ -491,7 +493,9 @@ def _scale(yi, d, lanes):
 
 @njit(**_KERNEL, fastmath=_FAST)
 def _solve_lanes(ops, x1, x2, g, gl, y, r0, lanes):
-    """``_solve_many`` for the ``lanes`` columns from r0 (a compile-time constant): the structure's
+    """y ← K̂⁻¹·(g + M·x1 + C·x2) for the ``lanes`` columns of y (n, slots) from r0 (a
+    compile-time constant), taking the loads g of the rows flagged in ``gl`` (its entries are
+    cleared as they are taken; the caller clears ``gl`` once every block has): the structure's
     share of f̂ and the forward substitution in one pass over the rows (row i of f̂ is complete
     before its substitution), the D⁻¹ scaling of each row once the rows after it no longer need
     it unscaled, then the back substitution; row-oriented over the non-zeros of M, C and the
@@ -666,8 +670,29 @@ def _predict(ops, veh, con, st, ctl, y1, y2, fv):
 
 
 @njit(**_KERNEL)
-def _condense(spr, cdof, idx, shp, slots, kvinv, bv, f, rrow, cols, W, d0, r):
-    """W_ac = e_aᵀK̂_v⁻¹e_c + N_aᵀK̂_s⁻¹N_c and d0_a = e_aᵀB − N_aᵀA − r_a for slot r (§6)."""
+def _flexibility(spr, idx, shp, slots, cols, S, r):
+    """The structure's part of the contact flexibility for slot r: S_ac = N_aᵀK̂_s⁻¹N_c (§6), from
+    the cached columns. It depends only on where the wheels stand, so slots at the same places
+    share it."""
+    ns = spr.shape[0]
+    for a in range(ns):
+        i = spr[a]
+        for c in range(ns):
+            j = spr[c]
+            w = 0.0
+            for b in range(4):
+                if idx[r, j, b] >= 0:
+                    sb = slots[r, j, b]
+                    for e in range(4):
+                        if idx[r, i, e] >= 0:
+                            w += shp[r, i, e] * shp[r, j, b] * cols[sb, idx[r, i, e]]
+            S[a, c] = w
+
+
+@njit(**_KERNEL)
+def _condense(spr, cdof, idx, shp, kvinv, bv, f, rrow, S, W, d0, r):
+    """W_ac = e_aᵀK̂_v⁻¹e_c + S_ac (S from ``_flexibility``) and d0_a = e_aᵀB − N_aᵀA − r_a for
+    slot r (§6)."""
     ns = spr.shape[0]
     for a in range(ns):
         i = spr[a]
@@ -677,15 +702,7 @@ def _condense(spr, cdof, idx, shp, slots, kvinv, bv, f, rrow, cols, W, d0, r):
                 d -= shp[r, i, b] * f[idx[r, i, b], r]
         d0[a] = d
         for c in range(ns):
-            j = spr[c]
-            w = kvinv[cdof[i], cdof[j]]
-            for b in range(4):
-                if idx[r, j, b] >= 0:
-                    sb = slots[r, j, b]
-                    for e in range(4):
-                        if idx[r, i, e] >= 0:
-                            w += shp[r, i, e] * shp[r, j, b] * cols[sb, idx[r, i, e]]
-            W[a, c] = w
+            W[a, c] = kvinv[cdof[i], cdof[spr[c]]] + S[a, c]
 
 
 @njit(**_KERNEL)
@@ -724,34 +741,45 @@ def _correct_vehicle(coef, spr, cdof, p, kvinv, uv, vv, av, bv):
 
 
 @njit(**_KERNEL)
-def _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp):
+def _contact(ops, veh, con, st, cache, rr, ctl, scr, lo, hi):
     """Stage contact solve, per run: the columns under its wheels (solved on a miss), W and d0,
-    the contact law for p (§3), the compression history and the vehicle's correction.
+    the contact law for p (§3), the compression history and the vehicle's correction. A slot
+    whose wheels stand where the last live slot's stand takes its columns and the structure's
+    part of W (``S``) from it. Slots lo to hi − 1; ``scr`` the scratch arrays.
     ``rr`` (k, rows, nc) is the irregularity, row j at run step ``row0 + j`` [m]."""
     a1, a4, a5 = ops.coef[1], ops.coef[4], ops.coef[5]
+    W, S, d0, ke, q, A, rhs, sel, hp = scr.W, scr.S, scr.d0, scr.ke, scr.q, scr.A, scr.rhs, scr.sel, scr.hp
     spr, cdof = con.spring, con.dof
     ns = spr.shape[0]
     idx, shp, slots = st.idx, st.shp, st.slots
     cols, slot_of, stamp = cache.cols, cache.slot_of, cache.stamp
     tick = cache.clock[1]
-    for r in range(ctl.nsteps.shape[0]):
+    last = -1  # the last live slot, whose columns and S are at hand
+    for r in range(lo, hi):
         if not ctl.live[r]:
             continue
         p, stats_r, kvinv = st.p[r], ctl.stats[r], veh.kvinv[r]
         if ns > 0:
-            for a in range(ns):
-                i = spr[a]
-                for b in range(4):
-                    d = idx[r, i, b]
-                    if d >= 0:
-                        s = slot_of[d]
-                        if s < 0:
-                            s = _column_miss(ops, cache, d)
-                            stats_r[ST_COLSOLVES] += 1
-                        stamp[s] = tick
-                        slots[r, i, b] = s
+            if last >= 0 and _same_place(spr, idx, shp, last, r):  # same columns, same S
+                for a in range(ns):
+                    for b in range(4):
+                        slots[r, spr[a], b] = slots[last, spr[a], b]
+            else:
+                for a in range(ns):
+                    i = spr[a]
+                    for b in range(4):
+                        d = idx[r, i, b]
+                        if d >= 0:
+                            s = slot_of[d]
+                            if s < 0:
+                                s = _column_miss(ops, cache, d)
+                                stats_r[ST_COLSOLVES] += 1
+                            stamp[s] = tick
+                            slots[r, i, b] = s
+                _flexibility(spr, idx, shp, slots, cols, S, r)
+            last = r
             row = ctl.step[r] + 1 - ctl.row0[r]
-            _condense(spr, cdof, idx, shp, slots, kvinv, st.bv[r], st.f, rr[r, row], cols, W, d0, r)
+            _condense(spr, cdof, idx, shp, kvinv, st.bv[r], st.f, rr[r, row], S, W, d0, r)
             dl, dld, dldd, delta = st.dl[r], st.dld[r], st.dldd[r], st.delta[r]
             for a in range(ns):
                 i = spr[a]
@@ -877,16 +905,16 @@ def _combine(spr, idx, shp, slots, cols, comb, r):
 
 
 @njit(**_KERNEL)
-def _group(con, st, cache, live, k):
-    """Group the first k slots by where their wheels stand (consecutive slots at the same places;
+def _group(con, st, cache, live, lo, hi):
+    """Group slots lo to hi − 1 by where their wheels stand (consecutive slots at the same places;
     empty slots join any group), build each group's combined columns and the contact forces by
     contact ``pt`` (zero for empty slots). Returns the number of groups."""
     spr, idx, shp = con.spring, st.idx, st.shp
     ns = spr.shape[0]
     g = 0
     first = -1  # the slot whose wheels define the current group
-    st.seg[0] = 0
-    for r in range(k):
+    st.seg[0] = lo
+    for r in range(lo, hi):
         for a in range(ns):
             st.pt[a, r] = st.p[r, a] if live[r] else 0.0
         if not live[r] or ns == 0:
@@ -898,7 +926,7 @@ def _group(con, st, cache, live, k):
             st.seg[g] = r
         first = r
         _combine(spr, idx, shp, st.slots, cache.cols, st.comb[g], r)
-    st.seg[g + 1] = k
+    st.seg[g + 1] = hi
     return g + 1
 
 
@@ -916,7 +944,7 @@ def _newmark(a0, a1, a2, a3, a4, a5, u1, x1, x2):
 
 @njit(**_KERNEL, fastmath=_FAST)
 def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
-    """``_group`` and ``_correct_many`` for one run: the same operations in the same order as
+    """``_group`` and ``_correct_lanes`` for one run: the same operations in the same order as
     straight loops along the structure (``f .. amid``: 1-D views of the slot's column of the
     state), each wheel's combined column formed on the fly, not stored; a wheel without force
     adds nothing and is skipped."""
@@ -944,25 +972,6 @@ def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
         amid[m] = _newmark(a0, a1, a2, a3, a4, a5, f[mid[m]], x1[mid[m]], x2[mid[m]])[0]
     for i in range(n):
         _, x1[i], x2[i] = _newmark(a0, a1, a2, a3, a4, a5, f[i], x1[i], x2[i])
-
-
-@njit(**_KERNEL, fastmath=_FAST)
-def _correct_many(coef, midx, st, ngroups, k):
-    """Stage correct for the first k columns, in blocks of 32, 16 or 8 runs (``_correct_lanes``;
-    the state has a multiple of 8 columns, the columns beyond the runs zero)."""
-    cap = st.f.shape[1]
-    r0 = 0
-    while r0 < k:
-        left = k - r0
-        if left > 16 and r0 + 32 <= cap:
-            _correct_lanes(coef, midx, st, ngroups, r0, 32)
-            r0 += 32
-        elif left > 8 and r0 + 16 <= cap:
-            _correct_lanes(coef, midx, st, ngroups, r0, 16)
-            r0 += 16
-        else:
-            _correct_lanes(coef, midx, st, ngroups, r0, 8)
-            r0 += 8
 
 
 @njit(**_KERNEL, fastmath=_FAST)
@@ -1070,10 +1079,11 @@ def _clear(st, r):
 
 
 class Scratch(NamedTuple):
-    """Work arrays of the contact solve (ns = spring contacts): ``W, A`` (ns, ns), ``d0, ke, q, rhs,
-    hp`` (ns,), ``sel`` (ns,) int; of the vehicle's predictor ``y1, y2, fv`` (nv,)."""
+    """Work arrays of the contact solve (ns = spring contacts): ``W, S, A`` (ns, ns), ``d0, ke, q,
+    rhs, hp`` (ns,), ``sel`` (ns,) int; of the vehicle's predictor ``y1, y2, fv`` (nv,)."""
 
     W: np.ndarray
+    S: np.ndarray
     A: np.ndarray
     d0: np.ndarray
     ke: np.ndarray
@@ -1099,8 +1109,7 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     run step ``row0 + j``. Returns after the step in which some run ended (done, cancelled,
     non-finite) so that the caller can refill its slot; returns the number of steps taken.
     """
-    k = ctl.nsteps.shape[0]
-    W, d0, ke, q, A, rhs, sel, hp = scr.W, scr.d0, scr.ke, scr.q, scr.A, scr.rhs, scr.sel, scr.hp
+    k, cap = ctl.nsteps.shape[0], st.f.shape[1]
     y1, y2, fv = scr.y1, scr.y2, scr.fv
     # one slot: 1-D views of its column for the band loops (used only when k == 1)
     n, npad = st.f.size, st.fp.size
@@ -1137,13 +1146,21 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
             _loads_band(g, st.gl, f)
             _mass_damping_band(ops, x1p, x2p, f)
             _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
-        else:
-            _solve_many(ops, st.x1, st.x2, st.g, st.gl, st.f, width)  # f̂ and A = K̂⁻¹·f̂ in one pass
-        _contact(ops, veh, con, st, cache, rr, ctl, W, d0, ke, q, A, rhs, sel, hp)
-        if k == 1:  # correct
+            _contact(ops, veh, con, st, cache, rr, ctl, scr, 0, 1)
             _correct_one(ops.coef, con, st, cache, *one)
-        else:
-            _correct_many(ops.coef, ops.midx, st, _group(con, st, cache, ctl.live, width), width)
+        else:  # block by block: solve, contact solve, correct
+            r0 = 0
+            while r0 < width:
+                lanes = _block_width(r0, width, cap)
+                if lanes == 32:
+                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 32)
+                elif lanes == 16:
+                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 16)
+                else:
+                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 8)
+                r0 += lanes
+            for i in range(st.gl.shape[0]):  # every block has taken its loads
+                st.gl[i] = 0
         if _record(ops, con, st, out, ctl):
             return it + 1
     return max_steps

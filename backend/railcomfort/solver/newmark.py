@@ -324,7 +324,7 @@ class Lockstep:
         )  # fmt: skip
         self.rr = np.zeros((k, rows, nc))
         self.scratch = kernels.Scratch(
-            W=np.zeros((ns, ns)), A=np.zeros((ns, ns)), d0=np.zeros(ns), ke=np.zeros(ns), q=np.zeros(ns),
+            W=np.zeros((ns, ns)), S=np.zeros((ns, ns)), A=np.zeros((ns, ns)), d0=np.zeros(ns), ke=np.zeros(ns), q=np.zeros(ns),
             rhs=np.zeros(ns), hp=np.zeros(ns), sel=np.zeros(ns, dtype=np.int64), y1=np.zeros(nv), y2=np.zeros(nv),
             fv=np.zeros(nv),
         )  # fmt: skip

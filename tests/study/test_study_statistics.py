@@ -98,3 +98,30 @@ def test_percentiles_and_p95_ranks_equal_direct_computations_for_every_sample_si
         srt = np.sort(finite)
         assert d["p95_ci_low"] == (srt[lows[-1]] if lows else None)
         assert d["p95_ci_high"] == (srt[highs[0]] if highs else None)
+
+
+def test_the_study_package_does_not_import_scipy_stats():
+    """A study's main process imports the study package before it starts its workers: scipy.stats
+    would add 0.4-0.8 s to every sweep (the intervals take their quantiles from scipy.special)."""
+    import subprocess
+    import sys
+
+    code = "import sys, railcomfort.study, railcomfort.solver; print('scipy.stats' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_interval_quantiles_equal_scipy_stats():
+    from railcomfort.study.statistics import _quantile_ranks, _t_quantile
+
+    for dof in (1, 2, 5, 9, 29, 99):
+        assert _t_quantile(dof) == pytest.approx(stats.t.ppf(0.975, dof), rel=1e-12)
+    for n in (10, 30, 59, 100, 200):
+        cdf = stats.binom.cdf(np.arange(0, n + 1), n, 0.95)
+        low = np.flatnonzero(cdf <= 0.025)
+        high = np.flatnonzero(1.0 - cdf <= 0.025)
+        expect = (
+            int(low[-1]) if low.size else None,
+            int(high[0]) if high.size and int(high[0]) < n else None,
+        )
+        assert _quantile_ranks(n, 0.95) == expect

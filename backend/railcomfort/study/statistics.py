@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from functools import cache
 
 import numpy as np
-from scipy import stats as _st
+from scipy import special as _special  # not scipy.stats: importing that takes 0.4-0.8 s
 
 __all__ = [
     "CONFIDENCE",
@@ -57,7 +57,7 @@ def _values(values: Sequence[float]) -> np.ndarray:
 @cache
 def _t_quantile(dof: int) -> float:
     """t(0.975, dof): the Student factor of the 95 % interval of the mean."""
-    return float(_st.t.ppf(0.5 + CONFIDENCE / 2, dof))
+    return float(_special.stdtrit(dof, 0.5 + CONFIDENCE / 2))
 
 
 def _t_interval(a: np.ndarray) -> tuple[float | None, float | None]:
@@ -78,7 +78,7 @@ def _quantile_ranks(n: int, q: float) -> tuple[int | None, int | None]:
     1 - cdf(u-1) <= tail. Depends on n and q only, so a table of many points computes it once.
     """
     tail = (1.0 - CONFIDENCE) / 2
-    cdf = _st.binom.cdf(np.arange(0, n + 1), n, q)
+    cdf = _special.bdtr(np.arange(0, n + 1), n, q)  # the binomial distribution function
     lows = np.flatnonzero(cdf <= tail)  # k = l-1: index k
     highs = np.flatnonzero(1.0 - cdf <= tail)  # k = u-1: index k
     low = int(lows[-1]) if lows.size else None

@@ -29,6 +29,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from llvmlite import ir
 from numba import config, literally, njit, typeof, types
 from numba.core import cgutils
 from numba.core.compiler_lock import global_compiler_lock
@@ -100,6 +101,33 @@ def vectorised(kernel, *args):
             finally:
                 config.SLP_VECTORIZE = before
     return kernel
+
+
+if config.DISABLE_JIT:
+
+    def _fma(a, b, c):
+        """a·b + c (plain Python: rounded twice, as this path rounds every product the compiled
+        kernel fuses; the two agree to 1e-9, the kernels' contract)."""
+        return a * b + c
+
+else:
+
+    @intrinsic
+    def _fma(typingctx, a, b, c):
+        """a·b + c rounded once (LLVM's fma: one instruction where the processor has it)."""
+        if not all(isinstance(t, types.Float) for t in (a, b, c)):
+            return None
+
+        def codegen(context, builder, sig, args):
+            double = context.get_value_type(types.float64)
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(double, [double] * 3), "llvm.fma.f64"
+            )
+            return builder.call(
+                fn, [context.cast(builder, v, t, types.float64) for v, t in zip(args, sig.args)]
+            )
+
+        return types.float64(a, b, c), codegen
 
 
 # stats slots, per run
@@ -933,13 +961,14 @@ def _group(con, st, cache, live, lo, hi):
 @njit(**_KERNEL, fastmath=False)
 def _newmark(a0, a1, a2, a3, a4, a5, u1, x1, x2):
     """The structure's Newmark update of one entry: (a, x1, x2) of the new step from its u and the
-    step's x1, x2 (a = a0·u − x1, v = a1·u − x2). Compiled without contraction (``fastmath=False``
-    set, so that it does not inherit its caller's flags), so that every loop that calls it rounds
-    alike, whatever the loop shares between its expressions (whether a0·u is fused would
-    otherwise depend on how often the loop reuses the product)."""
-    anew = a0 * u1 - x1
-    v1 = a1 * u1 - x2
-    return anew, a0 * u1 + a2 * v1 + a3 * anew, a1 * u1 + a4 * v1 + a5 * anew
+    step's x1, x2 (a = a0·u − x1, v = a1·u − x2). Its fused multiply–adds are written out
+    (``_fma``) and it is compiled without contraction (``fastmath=False`` set, so that it does
+    not inherit its caller's flags), so that every loop that calls it rounds alike, whatever the
+    loop shares between its expressions (whether the compiler fuses a0·u depends on how often a
+    loop reuses the product)."""
+    anew = _fma(a0, u1, -x1)
+    v1 = _fma(a1, u1, -x2)
+    return anew, _fma(a3, anew, _fma(a2, v1, a0 * u1)), _fma(a5, anew, _fma(a4, v1, a1 * u1))
 
 
 @njit(**_KERNEL, fastmath=_FAST)

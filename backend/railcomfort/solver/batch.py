@@ -36,7 +36,7 @@ T = TypeVar("T")
 
 MIN_BATCH = 4
 """Fewest runs that a batch takes when ``batch_size`` allows more: below it the loops across the
-runs cost more than they save (k = 2 runs at about 0.6× the single-run speed), so smaller groups
+runs cost more than they save (k = 2 runs at about 0.8× the single-run speed), so smaller groups
 go through ``simulate`` one by one."""
 
 DEFAULT_BATCH = 32

@@ -501,14 +501,25 @@ def _block_width(r0, k, cap):
 
 
 @njit(**_KERNEL)
-def _block(ops, veh, con, rr, ctl, st, cache, scr, r0, k, lanes):
-    """Stages solve, contact solve and correct of one step for the block of ``lanes`` columns from
-    r0 (a compile-time constant; the runs among the first k slots)."""
-    literally(lanes)
-    r1 = min(r0 + lanes, k)
-    _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, lanes)
-    _contact(ops, veh, con, st, cache, rr, ctl, scr, r0, r1)
-    _correct_lanes(ops.coef, ops.midx, st, _group(con, st, cache, ctl.live, r0, r1), r0, lanes)
+def _solve_block(ops, st, r0, lanes):
+    """``_solve_lanes`` for the block of ``lanes`` (32, 16 or 8) columns from r0."""
+    if lanes == 32:
+        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 32)
+    elif lanes == 16:
+        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 16)
+    else:
+        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 8)
+
+
+@njit(**_KERNEL)
+def _correct_block(coef, midx, st, ngroups, r0, lanes):
+    """``_correct_lanes`` for the block of ``lanes`` (32, 16 or 8) columns from r0."""
+    if lanes == 32:
+        _correct_lanes(coef, midx, st, ngroups, r0, 32)
+    elif lanes == 16:
+        _correct_lanes(coef, midx, st, ngroups, r0, 16)
+    else:
+        _correct_lanes(coef, midx, st, ngroups, r0, 8)
 
 
 @njit(**_KERNEL, fastmath=_FAST)
@@ -1129,10 +1140,11 @@ class Scratch(NamedTuple):
 def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
     """Advance every live slot by up to ``max_steps`` Newmark steps in lockstep.
 
-    Each step: predict (per run: B and the wheels' places, moving forces into the loads g),
-    solve (for all runs: f̂ = g + M·x1 + C·x2 and A = K̂⁻¹·f̂), contact solve (per run: W, d0, the law,
-    the vehicle's update), correct (the response to the contact loads from each group's combined
-    columns and the Newmark update, for all runs), record (per run). One slot takes the band
+    Each step: predict (per run: B and the wheels' places, moving forces into the loads g), then
+    block by block of up to 32 runs (``_block_width``) solve (f̂ = g + M·x1 + C·x2 and
+    A = K̂⁻¹·f̂ across the block's runs), contact solve (per run: W, d0, the law, the vehicle's
+    update), correct (the response to the contact loads from each group's combined columns and
+    the Newmark update, across the block's runs), then record (per run). One slot takes the band
     forms of the structure's operators, more slots the sparse forms across the runs: the same
     operations in the same order. ``rr`` (k, rows, nc) holds each slot's irregularity, row j at
     run step ``row0 + j``. Returns after the step in which some run ended (done, cancelled,
@@ -1171,23 +1183,23 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
             return it
         cache.clock[1] += 1
         _predict(ops, veh, con, st, ctl, y1, y2, fv)
-        if k == 1:
-            _loads_band(g, st.gl, f)
-            _mass_damping_band(ops, x1p, x2p, f)
-            _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
-            _contact(ops, veh, con, st, cache, rr, ctl, scr, 0, 1)
-            _correct_one(ops.coef, con, st, cache, *one)
-        else:  # block by block: solve, contact solve, correct
-            r0 = 0
-            while r0 < width:
-                lanes = _block_width(r0, width, cap)
-                if lanes == 32:
-                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 32)
-                elif lanes == 16:
-                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 16)
-                else:
-                    _block(ops, veh, con, rr, ctl, st, cache, scr, r0, width, 8)
-                r0 += lanes
+        r0 = 0
+        while r0 < width:  # block by block (one run: one block, the band forms)
+            lanes = 1 if k == 1 else _block_width(r0, width, cap)
+            if k == 1:
+                _loads_band(g, st.gl, f)
+                _mass_damping_band(ops, x1p, x2p, f)
+                _solve_band(ops, fp, 0)  # f now holds A = K̂⁻¹·f̂
+            else:
+                _solve_block(ops, st, r0, lanes)
+            _contact(ops, veh, con, st, cache, rr, ctl, scr, r0, min(r0 + lanes, width))
+            if k == 1:
+                _correct_one(ops.coef, con, st, cache, *one)
+            else:
+                ngroups = _group(con, st, cache, ctl.live, r0, min(r0 + lanes, width))
+                _correct_block(ops.coef, ops.midx, st, ngroups, r0, lanes)
+            r0 += lanes
+        if k > 1:
             for i in range(st.gl.shape[0]):  # every block has taken its loads
                 st.gl[i] = 0
         if _record(ops, con, st, out, ctl):

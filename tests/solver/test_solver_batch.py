@@ -100,6 +100,63 @@ def test_runs_at_the_same_places_share_columns_and_give_the_same_bits():
     assert batched[-1].summary["contact"]["loss_events"], "the deep dip must make a wheel lose contact"
 
 
+@pytest.mark.parametrize("batch", [12, 20, 40])
+def test_blocks_of_8_16_and_32_runs_give_the_single_runs_bits(batch):
+    """12 runs take one block of 16 columns, 20 runs blocks of 16 and 8, 40 runs blocks of 32 and
+    8 (the state has a multiple of 8 columns): three speeds (three groups of combined columns,
+    one across a block boundary) and a run that loses contact, every history bit for bit."""
+    short = {
+        "track.approach_length": 24.0,
+        "track.exit_length": 24.0,
+        "bridge.span_length": 6.0,
+        "bridge.elements_per_span": 4,
+        "simulation.time_step": 2e-3,
+    }
+    base = rc.presets.get("paper-example").updated(short)
+    speeds = (30.0, 40.0, 50.0)
+    cases = [
+        base.updated({"simulation.speed": speeds[i * len(speeds) // batch], "irregularity.seed": i + 1})
+        for i in range(batch - 1)
+    ]
+    cases.append(base.updated({"simulation.speed": 40.0, **DEEP, "irregularity.abruptness.position": 25.0}))
+    batched = simulate_many(cases, batch_size=batch)
+    for case, got in zip(cases, batched):
+        ref = simulate(case)
+        for name in ref.histories:
+            assert np.array_equal(got.histories[name], ref.histories[name]), name
+    assert batched[-1].summary["contact"]["loss_events"], "the deep dip must make a wheel lose contact"
+
+
+def test_vectorised_compiles_with_the_slp_vectoriser_on_and_restores_the_setting():
+    """``kernels.vectorised`` turns numba's SLP setting on for the compilation it starts, and only
+    for it: an intrinsic records the setting while the function is being compiled."""
+    from numba import njit, types
+    from numba.core import config
+    from numba.extending import intrinsic
+
+    from railcomfort.solver import kernels
+
+    seen = []
+
+    @intrinsic
+    def _spy(typingctx, x):
+        seen.append(config.SLP_VECTORIZE)
+        return types.float64(x), lambda context, builder, sig, args: args[0]
+
+    @njit
+    def twice(x):
+        return 2.0 * _spy(x)
+
+    before = config.SLP_VECTORIZE
+    assert kernels.vectorised(twice, 1.5) is twice
+    assert seen and all(v == 1 for v in seen)
+    assert config.SLP_VECTORIZE == before
+    assert twice(1.5) == 3.0
+    typed = len(seen)
+    kernels.vectorised(twice, 2.5)  # compiled already for a float: nothing is compiled again
+    assert len(seen) == typed
+
+
 def test_hertz_contact_with_and_without_loss_equals_single_runs():
     base = rc.presets.get("paper-example").updated({"vehicle.contact.model": "hertz"})
     cases = _cases(base, (40.0, 80.0), [{}, {**DEEP, "irregularity.abruptness.depth": 0.003}])

@@ -288,8 +288,9 @@ class Operators(NamedTuple):
     K̂ = K + a0·M + a1·C is ``L·diag(D)·Lᵀ`` with half-bandwidth ``bw``, ``dinv`` = 1/D. Two forms
     of each operator: dense bands for one run (``lt[i, k] = L[i+k, i]``, ``lb[i, k] = L[i, i-k]``,
     ``md[k, i] = M[i, i+k-bw]``, ``cd`` the same for C; fixed-length loops that vectorise along
-    the band) and the non-zeros for a batch (``lr_*``: L by rows, ``lc_*``: L by columns, ``mc_*``:
-    M and C on the union of their patterns, by rows; loops across the runs, no zero work). Both
+    the band) and the non-zeros for a batch (``lr_*``: L by rows, columns ascending, ``lc_*``: L
+    by columns, rows descending, ``mc_*``: M and C on the union of their patterns, by rows; their
+    pointers and indices unsigned; loops across the runs, no zero work). Both
     apply the non-zeros in the same order (a zero of the band adds nothing), so a run gives the
     same bits alone or in a batch. ``rx, rw, rt, rok`` describe the running surface (node
     positions [m], deflection and rotation DOFs, element-on-structure flags), ``mid`` the midspan

@@ -91,3 +91,41 @@ def test_summary_values_match_the_functions():
     assert s["continuous_comfort_scale"] == "very comfortable"  # Cc = 0.151 m/s² < 0.2
     assert s["nmv_vertical_scale"] == "very comfortable"  # 6 · 0.151 = 0.90 < 1
     assert s["iso2631_comfort"] == "not uncomfortable"  # a_w = 0.188 m/s² < 0.315
+
+
+def test_columns_give_what_each_record_gives_alone():
+    """The block forms behind the registry (k records as the columns of one (N, k) array) against
+    direct loops over each record: running r.m.s., MTVV, VDV, block r.m.s. and 6·P95."""
+    from railcomfort.comfort.running import (
+        block_rms_columns,
+        mtvv_columns,
+        nmv_vertical_columns,
+        running_rms_columns,
+        vdv_columns,
+    )
+
+    rng = np.random.default_rng(5)
+    dt = 0.01
+    block = np.asfortranarray(
+        np.column_stack([rng.normal(size=1200), np.sin(np.arange(1200) * 0.3), np.full(1200, 0.2)])
+    )
+    m = 100  # 1 s at 0.01 s
+    rr = running_rms_columns(block, m)
+    assert rr.shape == (1200 - m + 1, 3)
+    for j in range(3):
+        x = block[:, j]
+        direct = [math.sqrt(sum(v * v for v in x[i - m + 1 : i + 1]) / m) for i in range(m - 1, x.size)]
+        assert np.allclose(rr[:, j], direct, rtol=1e-10, atol=1e-14)
+        assert mtvv_columns(block, dt)[j] == pytest.approx(max(direct), rel=1e-10)
+        assert vdv_columns(block, dt)[j] == pytest.approx((dt * sum(v**4 for v in x)) ** 0.25, rel=1e-12)
+        blocks = [
+            math.sqrt(sum(v * v for v in x[b * 500 : (b + 1) * 500]) / 500) for b in range(2)
+        ]  # 5 s blocks
+        assert np.allclose(block_rms_columns(block, 500)[:, j], blocks, rtol=1e-12)
+        assert nmv_vertical_columns(block, dt)[j] == pytest.approx(6 * np.percentile(blocks, 95.0), rel=1e-12)
+        # and the public one-record functions give the same
+        assert mtvv(x, dt, weighted=True) == mtvv_columns(block, dt)[j]
+        assert nmv_vertical(x, dt, weighted=True) == nmv_vertical_columns(block, dt)[j]
+    # records shorter than the window: no rows, and NaN (reported as null) per record
+    assert np.isnan(mtvv_columns(block[:50], dt)).all() and mtvv_columns(block[:50], dt).shape == (3,)
+    assert np.isnan(nmv_vertical_columns(block[:400], dt)).all()

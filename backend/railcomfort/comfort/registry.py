@@ -36,10 +36,11 @@ from .running import (
     CONTINUOUS_COMFORT_SECONDS,
     MTVV_SECONDS,
     NMV_BLOCK_SECONDS,
-    continuous_comfort,
-    mtvv,
-    nmv_vertical,
-    vdv,
+    mtvv_columns,
+    nmv_vertical_columns,
+    running_rms_columns,
+    vdv_columns,
+    window_samples,
 )
 from .sperling import sperling_from_spectrum
 from .weighting import WB_PARAMETERS, response_on_grid
@@ -125,16 +126,17 @@ class Signals:
         a = self.acceleration
         return np.fft.rfft(a - a.mean(axis=0), axis=0)
 
-    @cached_property
-    def sperling_forms(self) -> dict[str, np.ndarray]:
-        n = self.acceleration.shape[0]
-        cm = self.spectrum * 100.0  # Sperling's constants are for cm/s²
-        return {
-            m: np.where(
-                self.constant, 0.0, sperling_from_spectrum(cm, n, self.dt, m, SPERLING_LOWEST_FREQUENCY)
+    def sperling_form(self, method: str) -> np.ndarray:
+        """Sperling Wz of the record(s) in the form ``method`` ("filter" or "peak"), each form
+        computed once, when first asked for."""
+        forms = self.__dict__.setdefault("_sperling_forms", {})
+        if method not in forms:
+            n = self.acceleration.shape[0]
+            cm = self.spectrum * 100.0  # Sperling's constants are for cm/s²
+            forms[method] = np.where(
+                self.constant, 0.0, sperling_from_spectrum(cm, n, self.dt, method, SPERLING_LOWEST_FREQUENCY)
             )
-            for m in ("filter", "peak")
-        }
+        return forms[method]
 
     @cached_property
     def wk_rms(self) -> np.ndarray:
@@ -175,16 +177,21 @@ class Signals:
 
     @cached_property
     def continuous_comfort(self) -> np.ndarray:
-        """Cc_z(t) at every sample from 5 s on [m/s²] (empty below 5 s)."""
-        return continuous_comfort(self.wb, self.dt, weighted=True)[1]
+        """Cc_z(t) at every sample from 5 s on [m/s²] (no rows below 5 s), one column per record
+        (:func:`~railcomfort.comfort.continuous_comfort`)."""
+        m = window_samples(CONTINUOUS_COMFORT_SECONDS, self.dt)
+        wb = self.wb
+        if wb.shape[0] < m:
+            return np.zeros((0,) + wb.shape[1:])
+        return running_rms_columns(wb, m)
 
 
 @dataclass(frozen=True)
 class Index:
     """One comfort index.
 
-    ``function(signals)`` returns a float (or None when the record cannot give one, e.g. a
-    5 s running r.m.s. of a 3 s record). ``limits`` go into the summary under ``limits_key``
+    ``function(signals)`` returns a float (or None or NaN when the record cannot give one, e.g.
+    a 5 s running r.m.s. of a 3 s record; the summary reports it as null). ``limits`` go into the summary under ``limits_key``
     as ``{limit_key(value): value_of_index <= value}``; each of ``scales`` puts its word
     under ``scale.key``.
     """
@@ -245,17 +252,19 @@ def _rms(s: Signals) -> np.ndarray:
     return np.sqrt(np.mean(s.acceleration * s.acceleration, axis=0))
 
 
-def _cc_percentile(q: float) -> Callable[[Signals], float | None]:
-    def value(s: Signals) -> float | None:
+def _cc_percentile(q: float) -> Callable[[Signals], np.ndarray]:
+    """P``q`` of Cc_z(t) of each record (type-7 percentile; NaN, reported as null, below 5 s)."""
+
+    def value(s: Signals) -> np.ndarray:
         cc = s.continuous_comfort
-        return float(np.percentile(cc, q)) if cc.size else None
+        return np.percentile(cc, q, axis=0) if cc.shape[0] else np.full(cc.shape[1:], np.nan)
 
     return value
 
 
-def _cc_max(s: Signals) -> float | None:
+def _cc_max(s: Signals) -> np.ndarray:
     cc = s.continuous_comfort
-    return float(cc.max()) if cc.size else None
+    return cc.max(axis=0) if cc.shape[0] else np.full(cc.shape[1:], np.nan)
 
 
 _WK_MIN_RECORD = 1.0 / WK_PARAMETERS["f1"]
@@ -298,7 +307,7 @@ INDICES: dict[str, Index] = {
             name="sperling",
             label="Sperling Wz",
             unit="-",
-            function=lambda s: s.sperling_forms[s.sperling_method],
+            function=lambda s: s.sperling_form(s.sperling_method),
             columns=True,
             source=_SPERLING_SOURCE,
             description="Sperling ride index Wz by evaluation.sperling_method (filter form by default).",
@@ -312,7 +321,7 @@ INDICES: dict[str, Index] = {
             name="sperling_peak_form",
             label="Sperling Wz (peak form)",
             unit="-",
-            function=lambda s: s.sperling_forms["peak"],
+            function=lambda s: s.sperling_form("peak"),
             columns=True,
             source=_SPERLING_SOURCE,
             description="Spectral-line form 0.896·(Σ A³F(f)/f)^0.1; depends on the record length.",
@@ -324,7 +333,7 @@ INDICES: dict[str, Index] = {
             name="sperling_filter_form",
             label="Sperling Wz (filter form)",
             unit="-",
-            function=lambda s: s.sperling_forms["filter"],
+            function=lambda s: s.sperling_form("filter"),
             columns=True,
             source=_SPERLING_SOURCE,
             description="Weighted-PSD form (2∫G·B² df)^(1/6.67).",
@@ -376,7 +385,8 @@ INDICES: dict[str, Index] = {
             name="mtvv",
             label="MTVV (Wk, 1 s)",
             unit="m/s²",
-            function=lambda s: mtvv(s.wk, s.dt, weighted=True),
+            function=lambda s: mtvv_columns(s.wk, s.dt),
+            columns=True,
             source="ISO 2631-1:1997 clause 6.3.1 (running r.m.s., τ = 1 s, linear integration, Wk)",
             description="Maximum transient vibration value: the largest 1 s running r.m.s. of the Wk-weighted record.",
             min_record_seconds=_WK_MIN_RECORD,
@@ -388,7 +398,8 @@ INDICES: dict[str, Index] = {
             name="vdv",
             label="VDV (Wk)",
             unit="m/s^1.75",
-            function=lambda s: vdv(s.wk, s.dt, weighted=True),
+            function=lambda s: vdv_columns(s.wk, s.dt),
+            columns=True,
             source="ISO 2631-1:1997 clause 6.3.2 (fourth-power vibration dose value, Wk)",
             description="(∫ a_w⁴ dt)^(1/4) over the window.",
             limits=(Limit(8.5, "8.5 m/s^1.75"), Limit(17.0, "17 m/s^1.75")),
@@ -403,6 +414,7 @@ INDICES: dict[str, Index] = {
             label="Cc_z P50 (Wb, 5 s)",
             unit="m/s²",
             function=_cc_percentile(50.0),
+            columns=True,
             source="EN 12299:2009, continuous comfort Cc_z (Wb, 5 s running r.m.s.)",
             description="Median of Cc_z(t) over the window; None when the window is shorter than 5 s.",
             scales=(),
@@ -415,6 +427,7 @@ INDICES: dict[str, Index] = {
             label="Cc_z P95 (Wb, 5 s)",
             unit="m/s²",
             function=_cc_percentile(95.0),
+            columns=True,
             source="EN 12299:2009, continuous comfort Cc_z (Wb, 5 s running r.m.s.) and its scale",
             description="95th percentile of Cc_z(t) over the window; None when the window is shorter than 5 s.",
             scales=(CONTINUOUS_COMFORT_SCALE,),
@@ -427,6 +440,7 @@ INDICES: dict[str, Index] = {
             label="Cc_z max (Wb, 5 s)",
             unit="m/s²",
             function=_cc_max,
+            columns=True,
             source="EN 12299:2009, continuous comfort Cc_z",
             description="Largest Cc_z(t) over the window; None when the window is shorter than 5 s.",
             min_record_seconds=_WB_MIN_RECORD,
@@ -437,7 +451,8 @@ INDICES: dict[str, Index] = {
             name="nmv_vertical",
             label="N_MV vertical term 6·a_ZP95 (Wb)",
             unit="-",
-            function=lambda s: nmv_vertical(s.wb, s.dt, weighted=True),
+            function=lambda s: nmv_vertical_columns(s.wb, s.dt),
+            columns=True,
             source="EN 12299:2009, mean comfort standard method N_MV = 6·√(a_XP95² + a_YP95² + a_ZP95²), "
             "vertical term only",
             description="6 × the 95th percentile of the 5 s block r.m.s. values of the Wb-weighted vertical "

@@ -79,14 +79,63 @@ def running_rms(signal: np.ndarray, dt: float, tau: float = MTVV_SECONDS) -> tup
     """
     x = as_record("signal", signal)
     step = check_positive("dt", dt, "s")
-    window = check_positive("tau", tau, "s")
-    m = max(1, round(window / step))
+    m = window_samples(check_positive("tau", tau, "s"), step)
     if x.size < m:
         return np.zeros(0), np.zeros(0)
-    cumulative = np.concatenate([[0.0], np.cumsum(x * x)])
+    return np.arange(m - 1, x.size) * step, running_rms_columns(x, m)
+
+
+def window_samples(seconds: float, dt: float) -> int:
+    """Samples in a running or block window of ``seconds`` at ``dt`` [s]: m = round(τ/Δt), at least 1."""
+    return max(1, round(seconds / dt))
+
+
+def running_rms_columns(x: np.ndarray, m: int) -> np.ndarray:
+    """The running r.m.s. over the last ``m`` samples along axis 0 of ``x`` [m/s²]: (N,) gives
+    (N − m + 1,), (N, k) records as columns give (N − m + 1, k) with each column what its record
+    gives alone (the same operations in the same order). The one home of the arithmetic of
+    :func:`running_rms`; ``x`` is not checked here and must hold at least m samples."""
+    shape = (x.shape[0] + 1,) + x.shape[1:]
+    cumulative = np.zeros(shape, order="F")
+    np.cumsum(x * x, axis=0, out=cumulative[1:])
     power = (cumulative[m:] - cumulative[:-m]) / m
-    index = np.arange(m - 1, x.size)
-    return index * step, np.sqrt(np.clip(power, 0.0, None))
+    return np.sqrt(np.clip(power, 0.0, None, out=power), out=power)
+
+
+def mtvv_columns(aw: np.ndarray, dt: float) -> np.ndarray:
+    """MTVV of each Wk-weighted record along axis 0 of ``aw`` (0-d or (k,); NaN for a record shorter
+    than 1 s): the arithmetic of :func:`mtvv`, unchecked."""
+    m = window_samples(MTVV_SECONDS, dt)
+    if aw.shape[0] < m:
+        return np.full(aw.shape[1:], np.nan)
+    return running_rms_columns(aw, m).max(axis=0)
+
+
+def vdv_columns(aw: np.ndarray, dt: float) -> np.ndarray:
+    """VDV of each Wk-weighted record along axis 0 of ``aw`` (0-d or (k,)): the arithmetic of
+    :func:`vdv`, unchecked."""
+    square = aw * aw  # a⁴ as (a²)²: numpy's aw**4 calls pow() per sample, 15× slower
+    return (dt * np.sum(square * square, axis=0)) ** 0.25
+
+
+def block_rms_columns(x: np.ndarray, m: int) -> np.ndarray:
+    """r.m.s. of each whole block of ``m`` samples along axis 0 of ``x``: (N,) gives (N // m,),
+    (N, k) gives (N // m, k), each column what its record gives alone. The arithmetic of
+    :func:`block_rms`, unchecked."""
+    count = x.shape[0] // m
+    if x.ndim == 1:
+        return np.sqrt(np.mean(x[: count * m].reshape(count, m) ** 2, axis=1))
+    return np.stack([block_rms_columns(np.ascontiguousarray(x[:, j]), m) for j in range(x.shape[1])], axis=1)
+
+
+def nmv_vertical_columns(aw: np.ndarray, dt: float) -> np.ndarray:
+    """6·P95 of the 5 s block r.m.s. values of each Wb-weighted record along axis 0 of ``aw``
+    (0-d or (k,); NaN for a record without a whole block): the arithmetic of :func:`nmv_vertical`,
+    unchecked."""
+    blocks = block_rms_columns(aw, window_samples(NMV_BLOCK_SECONDS, dt))
+    if blocks.shape[0] == 0:
+        return np.full(aw.shape[1:], np.nan)
+    return NMV_FACTOR * np.percentile(blocks, 95.0, axis=0)
 
 
 def mtvv(acceleration: np.ndarray, dt: float, *, weighted: bool = False) -> float | None:
@@ -116,8 +165,8 @@ def mtvv(acceleration: np.ndarray, dt: float, *, weighted: bool = False) -> floa
     .. [1] ISO 2631-1:1997, clauses 6.3.1 and 6.3.3.
     """
     aw = as_record("acceleration", acceleration) if weighted else wk_weighted(acceleration, dt)
-    _, values = running_rms(aw, dt, MTVV_SECONDS)
-    return float(values.max()) if values.size else None
+    value = float(mtvv_columns(aw, check_positive("dt", dt, "s")))
+    return value if math.isfinite(value) else None
 
 
 def vdv(acceleration: np.ndarray, dt: float, *, weighted: bool = False) -> float:
@@ -152,8 +201,7 @@ def vdv(acceleration: np.ndarray, dt: float, *, weighted: bool = False) -> float
     """
     step = check_positive("dt", dt, "s")
     aw = as_record("acceleration", acceleration) if weighted else wk_weighted(acceleration, step)
-    square = aw * aw  # a⁴ as (a²)²: numpy's aw**4 calls pow() per sample, 15× slower
-    return float((step * float(np.sum(square * square))) ** 0.25)
+    return float(vdv_columns(aw, step))
 
 
 def continuous_comfort(
@@ -228,11 +276,7 @@ def block_rms(signal: np.ndarray, dt: float, block: float = NMV_BLOCK_SECONDS) -
     """r.m.s. of each whole, non-overlapping block of ``block`` seconds [m/s²] (a short tail is dropped)."""
     x = as_record("signal", signal)
     step = check_positive("dt", dt, "s")
-    m = max(1, round(check_positive("block", block, "s") / step))
-    count = x.size // m
-    if count == 0:
-        return np.zeros(0)
-    return np.sqrt(np.mean(x[: count * m].reshape(count, m) ** 2, axis=1))
+    return block_rms_columns(x, window_samples(check_positive("block", block, "s"), step))
 
 
 def nmv_vertical(acceleration: np.ndarray, dt: float, *, weighted: bool = False) -> float | None:
@@ -273,8 +317,5 @@ def nmv_vertical(acceleration: np.ndarray, dt: float, *, weighted: bool = False)
     """
     step = check_positive("dt", dt, "s")
     aw = as_record("acceleration", acceleration) if weighted else wb_weighted(acceleration, step)
-    blocks = block_rms(aw, step, NMV_BLOCK_SECONDS)
-    if blocks.size == 0:
-        return None
-    value = NMV_FACTOR * float(np.percentile(blocks, 95.0))
+    value = float(nmv_vertical_columns(aw, step))
     return value if math.isfinite(value) else None

@@ -7,6 +7,7 @@ and the spectrum keeps the record's variance exactly (Parseval).
 
 from __future__ import annotations
 
+import functools
 from typing import Literal
 
 import numpy as np
@@ -287,25 +288,44 @@ def sperling_from_spectrum(
     (N//2 + 1,) for one record or (N//2 + 1, k) for k records of N samples at ``dt`` [s];
     returns Wz [-] as a 0-d or (k,) array. Arguments are not checked here.
     """
-    frequency = np.fft.rfftfreq(n, dt)
     df = 1.0 / (n * dt)
-    band = _band(frequency, f_min, f_max, df)
+    band, double, weight = _lines(n, dt, method, f_min, f_max)
+    in_band = spectrum[band]
+    power = in_band.real**2 + in_band.imag**2
+    shape = (-1,) + (1,) * (spectrum.ndim - 1)
+    if method == "filter":
+        psd = power * (dt / n) * double.reshape(shape)
+        weighted_power = np.sum(psd * weight.reshape(shape), axis=0) * df
+        return (2.0 * weighted_power) ** (1.0 / _FILTER_EXPONENT)
+    amplitude = np.sqrt(power) / n * double.reshape(shape)
+    return _PEAK_COEFFICIENT * np.sum(amplitude**3 * weight.reshape(shape), axis=0) ** 0.1
+
+
+@functools.lru_cache(maxsize=64)
+def _lines(
+    n: int, dt: float, method: str, f_min: float, f_max: float
+) -> tuple[slice, np.ndarray, np.ndarray]:
+    """The spectral lines of an n-sample record at dt [s] in [f_min, f_max] [Hz] (a slice: the band
+    is contiguous), how often each counts in the one-sided spectrum (1 or 2) [-], and each
+    line's weight: B(f)² of the filter form, or F(f)/f of the peak form [1/Hz]. A run evaluates
+    many records of one length."""
+    frequency = np.fft.rfftfreq(n, dt)
+    where = np.flatnonzero(_band(frequency, f_min, f_max, 1.0 / (n * dt)))
+    band = slice(int(where[0]), int(where[-1]) + 1) if where.size else slice(0, 0)
     lines = frequency[band]
-    power = spectrum.real[band] ** 2 + spectrum.imag[band] ** 2
     # one-sided: every line but 0 and (even N) N/2 counts twice
     sides = np.full(frequency.size, 2.0)
     sides[0] = 1.0
     if n % 2 == 0:
         sides[-1] = 1.0
-    shape = (-1,) + (1,) * (spectrum.ndim - 1)
     double = sides[band]
     if method == "filter":
-        psd = power * (dt / n) * double.reshape(shape)
-        weighted_power = np.sum(psd * sperling_filter_weighting(lines).reshape(shape) ** 2, axis=0) * df
-        return (2.0 * weighted_power) ** (1.0 / _FILTER_EXPONENT)
-    amplitude = np.sqrt(power) / n * double.reshape(shape)
-    factor = (sperling_frequency_factor(lines) / lines).reshape(shape)
-    return _PEAK_COEFFICIENT * np.sum(amplitude**3 * factor, axis=0) ** 0.1
+        weight = sperling_filter_weighting(lines) ** 2
+    else:
+        weight = sperling_frequency_factor(lines) / lines
+    for array in (double, weight):
+        array.setflags(write=False)
+    return band, double, weight
 
 
 def _band(frequency: np.ndarray, low: float, high: float, df: float) -> np.ndarray:

@@ -214,7 +214,7 @@ def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, pref
         system.vehicle.dof_names.index(f"{prefix}car_body_bounce"),
         system.vehicle.dof_names.index(f"{prefix}car_body_pitch"),
     )
-    ac, aphi = acc["_dof"][:, zc], acc["_dof"][:, phic]
+    ac, aphi = acc["_dof"][zc], acc["_dof"][phic]
     sg = np.array([g.position for g in groups])
     order = np.argsort(sg)
     rel = np.stack([acc[f"{prefix}passenger_{g.name}"] - (ac - g.position * aphi) for g in groups], axis=1)[
@@ -256,23 +256,25 @@ def _carriages(system: System, acc: dict[str, np.ndarray], masks: list[np.ndarra
 
 
 def _combination(q: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """q·c = Σ_j c_j·q[:, j] over the non-zero c_j only (q: one DOF's history per column)."""
+    """Σ_j c_j·q[j] over the non-zero c_j only, in ascending j (q: one DOF's history per row)."""
     nz = np.flatnonzero(c)
     if nz.size == 0:
-        return np.zeros(q.shape[0])
-    out = q[:, nz[0]] * c[nz[0]]
+        return np.zeros(q.shape[1])
+    out = q[nz[0]] * c[nz[0]]
     for j in nz[1:]:
-        out += q[:, j] * c[j]
+        out += q[j] * c[j]
     return out
 
 
 def _histories(system: System, raw: Raw, n: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """The run's named histories (docs/interfaces.md) and the accelerations the comfort part reads
-    (``"_dof"``: every vehicle DOF; each location by name)."""
+    (``"_dof"``: every vehicle DOF's, one per row; each location by name)."""
     ve, st = system.vehicle, system.structure
     t = np.arange(n) * system.dt
-    uv, vv, av = raw.uv[:n], raw.vv[:n], raw.av[:n]
-    disp = uv - system.uv_ref[None, :]
+    # one DOF's history per row (the kernel records one step per row): each location reads whole
+    # rows, not a strided column per DOF
+    uv, vv, av = (np.ascontiguousarray(q[:n].T) for q in (raw.uv, raw.vv, raw.av))
+    disp = uv - system.uv_ref[:, None]
     h: dict[str, np.ndarray] = {"time": t, "position": system.ref_x0 + system.speed * t}
     acc: dict[str, np.ndarray] = {"_dof": av}
     # a location's motion q·c from the few DOFs it reads (most read one), not a product over all DOFs
@@ -324,18 +326,22 @@ def _contact_summary(system: System, raw: Raw, t: np.ndarray) -> dict:
     n = t.size
     names = system.vehicle.contact_names
     force, state = raw.contact_force[:n], raw.contact_state[:n]
+    # per wheel along its own row (a reduction down the columns of the (steps, wheels) record
+    # strides through memory, several times slower)
+    by_wheel = np.ascontiguousarray(force.T)
+    low, high = by_wheel.min(axis=1), by_wheel.max(axis=1)
     springs = system.vehicle.contact_dof >= 0
     p0 = system.static_force
-    unloading = np.where(springs, (p0 - force.min(axis=0)) / np.where(p0 > 0, p0, 1.0), 0.0)
+    unloading = np.where(springs, (p0 - low) / np.where(p0 > 0, p0, 1.0), 0.0)
     return {
         "wheels": names,
         "loss_events": _loss_events(system, force, state, t, names),
         "static_force": [float(v) for v in p0],
-        "min_force": [float(v) for v in force.min(axis=0)],
-        "max_force": [float(v) for v in force.max(axis=0)],
+        "min_force": [float(v) for v in low],
+        "max_force": [float(v) for v in high],
         "unloading_ratio": [float(v) for v in unloading],
         "max_unloading_ratio": float(unloading.max()) if unloading.size else 0.0,
-        "separated_steps": [int(v) for v in (state == 0).sum(axis=0)],
+        "separated_steps": [int(v) for v in np.count_nonzero(np.ascontiguousarray(state.T) == 0, axis=1)],
     }
 
 

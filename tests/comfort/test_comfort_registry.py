@@ -203,3 +203,25 @@ def test_a_blocks_columns_take_their_weighted_histories_from_the_block():
             assert np.abs(got - ref).max() <= 1e-12 * max(np.abs(ref).max(), 1e-300)
     assert np.abs(signals.column(2).wk).max() < 1e-15  # a constant record weights to (round-off) zero
     assert "wk" in signals.__dict__  # computed once, on the block
+
+
+def test_records_given_as_combinations_of_a_basis_give_what_their_own_ffts_give():
+    """A carriage's seats are combinations of a few records: evaluate_many with ``basis`` (their
+    spectra combined) against the seats' own FFTs, for every carriage index, on a record of a
+    prime length (4001 samples)."""
+    rng = np.random.default_rng(11)
+    n = 4001
+    b = np.column_stack([rng.standard_normal(n), 0.1 * rng.standard_normal(n), np.sin(np.arange(n) * 0.05)])
+    c = np.vstack([np.ones(5), -np.linspace(-10, 10, 5), np.linspace(0, 1, 5)])
+    seats = np.asfortranarray(b @ c)
+    names = carriage_indices()
+    plain = comfort.evaluate_many(seats, DT, names=names, ratings=False)
+    combined = comfort.evaluate_many(seats, DT, names=names, ratings=False, basis=(b, c))
+    for one, other in zip(plain, combined):
+        for name in names:
+            assert other[name] == pytest.approx(one[name], rel=1e-12), name
+    # the spectra come from the basis: a basis the seats do not equal gives other spectral values
+    # (and the same time-domain ones)
+    doubled = comfort.evaluate_many(seats, DT, names=names, ratings=False, basis=(b, 2 * c))
+    assert doubled[0]["iso2631_wk_rms"] == pytest.approx(2 * plain[0]["iso2631_wk_rms"], rel=1e-12)
+    assert doubled[0]["max_abs_acceleration"] == plain[0]["max_abs_acceleration"]

@@ -528,15 +528,24 @@ def evaluate_many(
     sperling_method: str = "filter",
     names: Iterable[str] | None = None,
     ratings: bool = True,
+    basis: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[dict[str, Any]]:
     """:func:`evaluate` for k records of one length, the columns of ``acceleration`` (N, k)
     (and of ``displacement``): one dict per column, equal to what :func:`evaluate` gives it.
 
     An index declared ``columns=True`` is computed for every column at once (one FFT of the
-    block for the spectral ones); any other index column by column.
+    block for the spectral ones); any other index column by column. ``basis`` = (B, C), when
+    every record is a combination of m < k others, ``acceleration == B @ C`` with B (N, m) and
+    C (m, k) (a carriage's seats: the car body's bounce and pitch and the passengers' own
+    motions): the spectrum is then that of B combined by C, m FFTs instead of k (the FFT is
+    linear; the values agree with the records' own FFTs to rounding, about 1e-15).
     """
     k = acceleration.shape[1]
     block = Signals(acceleration, dt, displacement, sperling_method)
+    if basis is not None:
+        b, c = basis
+        parts = np.fft.rfft(b - b.mean(axis=0), axis=0)
+        block.__dict__["spectrum"] = np.asfortranarray(parts.real @ c + 1j * (parts.imag @ c))
     columns = [block.column(j) for j in range(k)]
     chosen = _chosen(names, displacement is not None)
     values: dict[str, list] = {}

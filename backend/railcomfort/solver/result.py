@@ -229,9 +229,16 @@ def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, pref
     rows = _span(mask)
     a, phi = np.ascontiguousarray(ac[rows]), np.ascontiguousarray(aphi[rows])  # read once per seat
     seats = (a[None, :] - s[:, None] * phi[None, :] + w.T @ rel[rows].T).T
+    # every seat combines the same 2 + groups records: their spectra, combined, are the seats'
+    basis = np.column_stack([a, phi, rel[rows]]), np.vstack([np.ones_like(s), -s, w])
     names = comfort.carriage_indices()  # the registry says which indices go along the carriage
     seat_values = comfort.evaluate_many(
-        seats, system.dt, names=names, sperling_method=case.evaluation.sperling_method, ratings=False
+        seats,
+        system.dt,
+        names=names,
+        sperling_method=case.evaluation.sperling_method,
+        ratings=False,
+        basis=basis,
     )
     values = {name: [v[name] for v in seat_values] for name in names}
     wz = values["sperling"]

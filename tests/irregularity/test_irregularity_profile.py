@@ -348,3 +348,27 @@ def test_the_solvers_fast_sampler_equals_the_profile(irr):
     sigma = math.sqrt(trig_series(case.irregularity).variance)
     assert np.max(np.abs(fast - exact)) < 1e-5 * sigma
     assert np.array_equal(sampling.sampler(case)(x[::7]), fast[::7])  # a point does not depend on the others
+
+
+def test_hermite_kernel_is_exact_for_a_cubic_and_equals_its_numpy_twin():
+    """The sampler's interpolation between grid values and slopes: exact (to rounding) for a
+    cubic, whose values and slopes it is given; the compiled kernel and the numpy twin that
+    NUMBA_DISABLE_JIT runs give the same bits, off the grid's ends too (clipped intervals)."""
+    h, base = 0.25, -3.0
+    grid = base + h * np.arange(41)
+
+    def cubic(x):
+        return 0.3 * x**3 - 1.1 * x**2 + 0.7 * x - 2.0
+
+    def slope(x):
+        return 0.9 * x**2 - 2.2 * x + 0.7
+
+    x = np.linspace(base, grid[-1], 997).reshape(-1, 1) * np.ones((1, 3))  # any shape
+    r = _kernels.hermite(x, base, h, cubic(grid), slope(grid))
+    assert r.shape == x.shape
+    assert np.allclose(r, cubic(x), rtol=1e-12, atol=1e-12)
+    wide = np.linspace(base - 2.0, grid[-1] + 2.0, 501)  # beyond the grid: the end intervals extended
+    twin = np.empty(wide.size)
+    _kernels._hermite_numpy(wide, base, h, cubic(grid), slope(grid), twin)
+    assert np.array_equal(_kernels.hermite(wide, base, h, cubic(grid), slope(grid)), twin)
+    assert np.allclose(twin, cubic(wide), rtol=1e-12, atol=1e-12)  # a cubic's Hermite extension is itself

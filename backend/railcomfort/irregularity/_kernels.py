@@ -83,3 +83,43 @@ def trig_series(x: np.ndarray, omega: np.ndarray, dw: float, cr: np.ndarray, ci:
     else:
         _series_numba(x, omega, float(dw), cr, ci, out)
     return out
+
+
+@numba.njit(cache=True)
+def _hermite_numba(s, base, h, rg, sg, out):  # pragma: no cover - compiled
+    # s: positions from the grid's origin [m]; base: where the grid values rg, slopes sg start [m]
+    last = rg.size - 2
+    for j in range(s.size):
+        u = (s[j] - base) / h
+        i = min(max(int(math.floor(u)), 0), last)
+        t = u - i
+        t2 = t * t
+        t3 = t * t * t
+        r = (2 * t3 - 3 * t2 + 1) * rg[i] + (t3 - 2 * t2 + t) * h * sg[i] + (3 * t2 - 2 * t3) * rg[i + 1]
+        r += (t3 - t2) * h * sg[i + 1]
+        out[j] = r
+
+
+def _hermite_numpy(s, base, h, rg, sg, out):
+    """The same arithmetic with numpy array operations."""
+    u = (s - base) / h
+    i = np.clip(np.floor(u).astype(np.int64), 0, len(rg) - 2)
+    t = u - i
+    t2, t3 = t * t, t * t * t
+    r = (2 * t3 - 3 * t2 + 1) * rg[i] + (t3 - 2 * t2 + t) * h * sg[i] + (3 * t2 - 2 * t3) * rg[i + 1]
+    r += (t3 - t2) * h * sg[i + 1]
+    out[:] = r
+
+
+def hermite(s: np.ndarray, base: float, h: float, rg: np.ndarray, sg: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation at positions ``s`` [m] (any shape) between grid values ``rg``
+    [m] and slopes ``sg`` [-] every ``h`` metres from ``base`` [m], the interval index clipped to
+    the grid; one pass per point (no temporaries), the same operations in the same order as the
+    numpy twin that ``NUMBA_DISABLE_JIT=1`` runs."""
+    flat = np.ascontiguousarray(s, dtype=np.float64).reshape(-1)
+    out = np.empty_like(flat)
+    if flat.size:
+        (_hermite_numpy if numba.config.DISABLE_JIT else _hermite_numba)(
+            flat, float(base), float(h), rg, sg, out
+        )
+    return out.reshape(np.shape(s))

@@ -501,12 +501,7 @@ def sampler(case: Case):
         parts = [_block(series_key, series, b, h) for b in range(b0, b1 + 1)]
         rg = np.concatenate([p[0] for p in parts])
         sg = np.concatenate([p[1] for p in parts])
-        u = (s - b0 * GRID_BLOCK) / h
-        i = np.clip(np.floor(u).astype(np.int64), 0, len(rg) - 2)
-        t = u - i
-        t2, t3 = t * t, t * t * t
-        r = (2 * t3 - 3 * t2 + 1) * rg[i] + (t3 - 2 * t2 + t) * h * sg[i] + (3 * t2 - 2 * t3) * rg[i + 1]
-        r += (t3 - t2) * h * sg[i + 1]
+        r = _kernels.hermite(s, b0 * GRID_BLOCK, h, rg, sg)
         if irr.extent == "bridge":
             r = r * extent_window(irr, x, case)
         if centre is not None:

@@ -57,3 +57,6 @@ def warm_up() -> None:
     small.bridge.span_length = 4.0
     small.simulation.time_step = 2e-3
     simulate(small)
+    from ..irregularity.sampling import sampler
+
+    sampler(get("paper-example"))([0.0, 1.0])  # the random profile's series and interpolation

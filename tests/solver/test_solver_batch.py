@@ -317,7 +317,7 @@ def test_batch_slots_fit_the_sets_of_runs_at_the_same_places():
                 for p in range(places) for _ in range(per_place)]  # fmt: skip
 
     assert _slots(32, runs(10, 18)) == 30  # three sets of ten at a time, never split
-    assert _slots(32, runs(100, 1)) == 25  # four full rounds, not three and a nearly empty one
+    assert _slots(32, runs(100, 1)) == 32  # whole blocks: three full rounds and four runs in a block of 8
     assert _slots(32, runs(32, 3)) == 32
     assert _slots(32, runs(1, 40)) == 32  # every run elsewhere: nothing to fit
     assert _slots(32, runs(10, 1)) == 10 and _slots(3, runs(10, 2)) == 3

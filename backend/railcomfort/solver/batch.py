@@ -127,8 +127,10 @@ def _slots(k: int, systems: Sequence[System]) -> int:
     """Slots for a batch of these runs, at most k, fitted to the usual number of runs that stand at
     the same places (same speed and start: they end together). Ten such runs per speed: 30 slots,
     not 32, so that a set that ends frees adjacent slots that the next set fills whole (sets never
-    split into groups that each need their own combined columns). A hundred: 25 slots, four full
-    rounds instead of three and a nearly empty fourth."""
+    split into groups that each need their own combined columns). A set of k or more: k slots,
+    whole blocks of columns. A hundred: 32 slots, three full rounds and four runs in a block of 8
+    columns; 25 slots (four rounds of 25 runs in blocks of 32 columns, whose empty columns cost
+    what full ones cost) measured 15 % slower per run-step (4.7–5.0 against 5.6–5.8 µs)."""
     k = min(k, len(systems))
     set_sizes = Counter(_order(s, 0)[:3] for s in systems).values()
     runs_in_sets_of: Counter = Counter()
@@ -138,7 +140,7 @@ def _slots(k: int, systems: Sequence[System]) -> int:
     if usual < MIN_BATCH:
         return k
     if usual >= k:
-        return math.ceil(usual / math.ceil(usual / k))
+        return k
     return usual * (k // usual)
 
 

@@ -191,9 +191,9 @@ class Index:
     """One comfort index.
 
     ``function(signals)`` returns a float (or None or NaN when the record cannot give one, e.g.
-    a 5 s running r.m.s. of a 3 s record; the summary reports it as null). ``limits`` go into the summary under ``limits_key``
-    as ``{limit_key(value): value_of_index <= value}``; each of ``scales`` puts its word
-    under ``scale.key``.
+    a 5 s running r.m.s. of a 3 s record; the summary reports it as null). ``limits`` go into
+    the summary under ``limits_key`` as ``{limit_key(value): value_of_index <= value}``; each
+    of ``scales`` puts its word under ``scale.key``.
     """
 
     name: str

@@ -118,9 +118,9 @@ def peak_rss_mb() -> tuple[float, float]:
 
 
 STAGE_FUNCTIONS = (
-    "build_system", "build_vehicle", "build_structure", "sampler", "evaluate", "trig_series", "wheel_profile",
+    "build_system", "build_vehicle", "build_structure", "sampler", "evaluate", "hermite", "trig_series", "wheel_profile",
     "_static_cached", "_static",
-    "_run_lead_in", "warnings", "integrate", "operators", "build_result", "location_summary", "_carriage",
+    "_run_lead_in", "warnings", "integrate", "operators", "build_result", "_locations", "evaluate_many", "_carriage",
     "_static_midspan", "_loss_events", "_windows",
 )  # fmt: skip
 """Functions whose cumulative time is reported (by name, so that the list survives refactors)."""

@@ -224,13 +224,14 @@ def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, pref
     # between the groups (constant beyond the outermost ones); all seats as the columns of one block
     eye = np.eye(len(groups))
     w = np.array([np.interp(s, sg[order], eye[g]) for g in range(len(groups))])  # (groups, seats)
-    # built as (seats, samples) rows: its transpose, the (samples, seats) block, is column-major as
-    # the comfort block keeps it (no copy there); the window is a contiguous span of samples
+    # every seat combines the same 2 + groups records (bounce, pitch, each group's own motion) by
+    # its column of c: the seats are b·c, and their spectra those of b combined by c. The window
+    # is a contiguous span of samples; built as (seats, samples) rows, whose transpose, the
+    # (samples, seats) block, is column-major as the comfort block keeps it (no copy there)
     rows = _span(mask)
-    a, phi = np.ascontiguousarray(ac[rows]), np.ascontiguousarray(aphi[rows])  # read once per seat
-    seats = (a[None, :] - s[:, None] * phi[None, :] + w.T @ rel[rows].T).T
-    # every seat combines the same 2 + groups records: their spectra, combined, are the seats'
-    basis = np.column_stack([a, phi, rel[rows]]), np.vstack([np.ones_like(s), -s, w])
+    b = np.column_stack([ac[rows], aphi[rows], rel[rows]])
+    c = np.vstack([np.ones_like(s), -s, w])
+    seats = (c.T @ b.T).T
     names = comfort.carriage_indices()  # the registry says which indices go along the carriage
     seat_values = comfort.evaluate_many(
         seats,
@@ -238,7 +239,7 @@ def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, pref
         names=names,
         sperling_method=case.evaluation.sperling_method,
         ratings=False,
-        basis=basis,
+        basis=(b, c),
     )
     values = {name: [v[name] for v in seat_values] for name in names}
     wz = values["sperling"]

@@ -127,6 +127,40 @@ def test_blocks_of_8_16_and_32_runs_give_the_single_runs_bits(batch):
     assert batched[-1].summary["contact"]["loss_events"], "the deep dip must make a wheel lose contact"
 
 
+def test_the_batch_terms_of_m_and_c_are_the_band_forms_non_zeros_in_its_order():
+    """The solve of a batch takes M·x1 + C·x2 from a list of terms without the zero ones: summed
+    in their order, they give the band form's sum (every diagonal, zeros included) bit for bit,
+    none is zero, and each term's row of the state block is x1's or x2's row of its column."""
+    from railcomfort.solver.newmark import Lockstep, operators
+
+    system = build_system(rc.presets.get("paper-example"))
+    ops = operators(system)
+    n, bw = len(ops.dinv), ops.bw
+    rng = np.random.default_rng(7)
+    x1, x2 = rng.standard_normal(n), rng.standard_normal(n)
+    x1p, x2p = np.pad(x1, bw), np.pad(x2, bw)
+    import scipy.sparse as sp
+
+    product = sp.csr_matrix(system.structure.mass) @ x1 + sp.csr_matrix(system.structure.damping) @ x2
+    for i in range(n):
+        band = 0.0
+        for k in range(2 * bw + 1):
+            band = band + ops.md[k, i] * x1p[i + k]
+            band = band + ops.cd[k, i] * x2p[i + k]
+        terms = 0.0
+        for e in range(int(ops.mc_ptr[i]), int(ops.mc_ptr[i + 1])):
+            terms = terms + ops.mc_val[e] * (x2 if ops.mc_c[e] else x1)[int(ops.mc_col[e])]
+        assert terms == band, i
+        assert terms == pytest.approx(product[i], rel=1e-12, abs=1e-12 * np.abs(product).max()), i
+    assert np.all(ops.mc_val != 0.0)
+    assert len(ops.mc_val) == np.count_nonzero(ops.md) + np.count_nonzero(ops.cd)  # all of them, only them
+    st = Lockstep(system, 20).st
+    for e in range(len(ops.mc_val)):
+        row = st.xs[int(st.xrow[e])]
+        want = (st.x2 if ops.mc_c[e] else st.x1)[int(ops.mc_col[e])]
+        assert row.ctypes.data == want.ctypes.data, e
+
+
 def test_vectorised_compiles_with_the_slp_vectoriser_on_and_restores_the_setting():
     """``kernels.vectorised`` turns numba's SLP setting on for the compilation it starts, and only
     for it: an intrinsic records the setting while the function is being compiled."""

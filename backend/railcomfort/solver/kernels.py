@@ -289,10 +289,11 @@ class Operators(NamedTuple):
     of each operator: dense bands for one run (``lt[i, k] = L[i+k, i]``, ``lb[i, k] = L[i, i-k]``,
     ``md[k, i] = M[i, i+k-bw]``, ``cd`` the same for C; fixed-length loops that vectorise along
     the band) and the non-zeros for a batch (``lr_*``: L by rows, columns ascending, ``lc_*``: L
-    by columns, rows descending, ``mc_*``: M and C on the union of their patterns, by rows; their
-    pointers and indices unsigned; loops across the runs, no zero work). Both
-    apply the non-zeros in the same order (a zero of the band adds nothing), so a run gives the
-    same bits alone or in a batch. ``rx, rw, rt, rok`` describe the running surface (node
+    by columns, rows descending, ``mc_*``: the non-zero terms of M·x1 + C·x2 by rows, in the band
+    form's order: columns ascending and at each column M's term, then C's; ``mc_col`` the column,
+    ``mc_c`` 1 for C's term, ``mc_val`` the coefficient; their pointers and indices unsigned;
+    loops across the runs, no zero work). Both apply the non-zeros in the same order (a zero of
+    the band adds nothing), so a run gives the same bits alone or in a batch. ``rx, rw, rt, rok`` describe the running surface (node
     positions [m], deflection and rotation DOFs, element-on-structure flags), ``mid`` the midspan
     DOFs and ``midx`` (n,) the row of ``State.amid`` that holds DOF i's acceleration (−1: none).
     """
@@ -313,8 +314,8 @@ class Operators(NamedTuple):
     lc_val: np.ndarray
     mc_ptr: np.ndarray
     mc_col: np.ndarray
-    mc_m: np.ndarray
     mc_c: np.ndarray
+    mc_val: np.ndarray
     rx: np.ndarray
     rw: np.ndarray
     rt: np.ndarray
@@ -374,7 +375,10 @@ class State(NamedTuple):
     ``x2 = a1·u + a4·v + a5·a`` of the last step, which are all of its velocity and acceleration
     the next step needs (a_{n+1} = a0·u_{n+1} − x1, v_{n+1} = a1·u_{n+1} − x2); ``f`` first f̂, then
     A = K̂⁻¹·f̂ and at the end of the step u. ``x1, x2, f`` are the interiors of ``x1p, x2p, fp``
-    (n + 2·bw, kc), padded by bw zero rows at both ends for the fixed-length band loops of one run.
+    (n + 2·bw, kc), padded by bw zero rows at both ends for the fixed-length band loops of one run;
+    ``xs`` is the block that holds the three, and ``xrow`` the row of ``xs`` each term of
+    ``Operators.mc_*`` multiplies (x1's or x2's row of its column), so that the solve takes a term
+    of M or of C alike.
     ``g`` (n, kc) the moving-force loads of the step, ``gl`` (n,) flags the rows that hold some
     (both cleared as the solve takes them); ``amid`` (nmid, kc) the midspan accelerations. Vehicle (k, nv):
     ``uv, vv, av``, ``bv`` = B = K̂_v⁻¹·f̂_v. Contacts (k, ns): forces ``p`` (and ``pt`` (ns, kc),
@@ -390,6 +394,8 @@ class State(NamedTuple):
     x1: np.ndarray
     x2: np.ndarray
     f: np.ndarray
+    xs: np.ndarray
+    xrow: np.ndarray
     g: np.ndarray
     gl: np.ndarray
     amid: np.ndarray
@@ -505,11 +511,11 @@ def _block_width(r0, k, cap):
 def _solve_block(ops, st, r0, lanes):
     """``_solve_lanes`` for the block of ``lanes`` (32, 16 or 8) columns from r0."""
     if lanes == 32:
-        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 32)
+        _solve_lanes(ops, st.xs, st.xrow, st.g, st.gl, st.f, r0, 32)
     elif lanes == 16:
-        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 16)
+        _solve_lanes(ops, st.xs, st.xrow, st.g, st.gl, st.f, r0, 16)
     else:
-        _solve_lanes(ops, st.x1, st.x2, st.g, st.gl, st.f, r0, 8)
+        _solve_lanes(ops, st.xs, st.xrow, st.g, st.gl, st.f, r0, 8)
 
 
 @njit(**_KERNEL)
@@ -532,22 +538,23 @@ def _scale(yi, d, lanes):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _solve_lanes(ops, x1, x2, g, gl, y, r0, lanes):
+def _solve_lanes(ops, xs, xrow, g, gl, y, r0, lanes):
     """y ← K̂⁻¹·(g + M·x1 + C·x2) for the ``lanes`` columns of y (n, slots) from r0 (a
-    compile-time constant), taking the loads g of the rows flagged in ``gl`` (its entries are
-    cleared as they are taken; the caller clears ``gl`` once every block has): the structure's
-    share of f̂ and the forward substitution in one pass over the rows (row i of f̂ is complete
-    before its substitution), the D⁻¹ scaling of each row once the rows after it no longer need
-    it unscaled, then the back substitution; row-oriented over the non-zeros of M, C and the
-    shared LDLᵀ. Each row accumulates in ``_lanes`` scratch (vector registers), the innermost
-    loops run across the runs with a fixed trip count: no overlap checks, no loop set-up per
-    non-zero. The scaled rows go to memory before the back substitution takes them up, so that
-    no contraction can fuse the scaling into its first subtraction (which would round
-    differently from the band form)."""
+    compile-time constant), x1 and x2 being the rows of ``xs`` that ``xrow`` gives each term;
+    taking the loads g of the rows flagged in ``gl`` (its entries are cleared as they are taken;
+    the caller clears ``gl`` once every block has): the structure's share of f̂ and the forward
+    substitution in one pass over the rows (row i of f̂ is complete before its substitution), the
+    D⁻¹ scaling of each row once the rows after it no longer need it unscaled, then the back
+    substitution; row-oriented over the non-zero terms of M and C (one multiply–add across the
+    runs each, whichever matrix it is from) and of the shared LDLᵀ. Each row accumulates in
+    ``_lanes`` scratch (vector registers), the innermost loops run across the runs with a fixed
+    trip count: no overlap checks, no loop set-up per non-zero. The scaled rows go to memory
+    before the back substitution takes them up, so that no contraction can fuse the scaling into
+    its first subtraction (which would round differently from the band form)."""
     literally(lanes)
     n, bw = y.shape[0], ops.bw
     r1 = r0 + lanes
-    mp, mc, mm, cm = ops.mc_ptr, ops.mc_col, ops.mc_m, ops.mc_c
+    mp, mv = ops.mc_ptr, ops.mc_val
     rp, rc, rv = ops.lr_ptr, ops.lr_col, ops.lr_val
     cp, cr, cv, dinv = ops.lc_ptr, ops.lc_row, ops.lc_val, ops.dinv
     acc = _lanes(lanes)
@@ -562,13 +569,10 @@ def _solve_lanes(ops, x1, x2, g, gl, y, r0, lanes):
             for r in range(lanes):
                 acc[r] = 0.0
         for e in range(mp[i], mp[i + 1]):
-            m = mm[e]
-            c = cm[e]
-            xa = x1[mc[e], r0:r1]
-            xb = x2[mc[e], r0:r1]
+            v = mv[e]
+            xe = xs[xrow[e], r0:r1]
             for r in range(lanes):
-                t = acc[r] + m * xa[r]
-                acc[r] = t + c * xb[r]
+                acc[r] = acc[r] + v * xe[r]
         for e in range(rp[i], rp[i + 1]):
             c = rv[e]
             yj = y[rc[e], r0:r1]

@@ -143,13 +143,18 @@ def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
     kept = lower != 0.0
     cols = np.arange(n)[:, None] - np.arange(bw, 0, -1)[None, :]
     lr_ptr = np.concatenate([[0], np.cumsum(kept.sum(axis=1))]).astype(np.uint64)
-    # M and C on the union of their patterns, by rows, columns ascending
+    # the terms of M·x1 + C·x2 by rows in the band form's order (columns ascending, at each the
+    # M term, then the C term) without the zero ones, which add exactly nothing there: on the
+    # union of the two patterns 71 % of the C entries of the paper example are zero
     union = (abs(sp.csr_matrix(st.mass)) + abs(sp.csr_matrix(st.damping))).tocsr()
     union.sum_duplicates()
     union.eliminate_zeros()
     union.sort_indices()
     urow = np.repeat(np.arange(n), np.diff(union.indptr))
     ucol = union.indices.astype(np.int64)
+    pair = np.stack([mb[urow, ucol - urow + bw], cb[urow, ucol - urow + bw]], axis=1)  # (entries, M C)
+    some = pair != 0.0
+    term_row = np.broadcast_to(urow[:, None], pair.shape)[some]
     return kernels.Operators(
         coef=coef,
         dt=dt,
@@ -165,10 +170,10 @@ def _operators(st, coef: np.ndarray, dt: float) -> kernels.Operators:
         lc_ptr=lc_ptr,
         lc_row=rows[keep].astype(np.uint64),
         lc_val=upper[keep].astype(float),
-        mc_ptr=union.indptr.astype(np.uint64),
-        mc_col=ucol.astype(np.uint64),
-        mc_m=mb[urow, ucol - urow + bw].astype(float),
-        mc_c=cb[urow, ucol - urow + bw].astype(float),
+        mc_ptr=np.concatenate([[0], np.cumsum(np.bincount(term_row, minlength=n))]).astype(np.uint64),
+        mc_col=np.broadcast_to(ucol[:, None], pair.shape)[some].astype(np.uint64),
+        mc_c=np.broadcast_to(np.array([0, 1], dtype=np.uint64), pair.shape)[some].astype(np.uint64),
+        mc_val=pair[some].astype(float),
         rx=st.running_x.astype(float),
         rw=st.running_w.astype(np.int64),
         rt=st.running_t.astype(np.int64),
@@ -183,8 +188,8 @@ _VECTORISED: set[tuple[bool, bool]] = set()
 through ``kernels.vectorised``: typing the arguments again costs about 1 ms."""
 
 
-def _staggered(count: int, rows: int, cols: int) -> list[np.ndarray]:
-    """``count`` zero (rows, cols) arrays in one block, each starting on a 64-byte boundary (a
+def _staggered(count: int, rows: int, cols: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The block and ``count`` zero (rows, cols) arrays in it, each starting on a 64-byte boundary (a
     cache line: no vector load across two lines when cols is a multiple of 8) and about 1.3 kB
     further into a 4 kB page than the one before. Separate large arrays start wherever the
     allocator puts them, often 16 bytes into a page, with row i of each at the same low address
@@ -195,7 +200,7 @@ def _staggered(count: int, rows: int, cols: int) -> list[np.ndarray]:
     raw = np.zeros(size + 8)
     start = (-raw.ctypes.data % 64) // 8
     block = raw[start : start + size].reshape(count * (rows + pad), cols)
-    return [block[j * (rows + pad) : j * (rows + pad) + rows] for j in range(count)]
+    return block, [block[j * (rows + pad) : j * (rows + pad) + rows] for j in range(count)]
 
 
 def _mid_rows(n: int, mid: np.ndarray) -> np.ndarray:
@@ -298,9 +303,11 @@ class Lockstep:
         ns4 = -(-ns // 4) * 4  # the correct stage takes the contacts four at a time (zero-padded)
         kc = 1 if k == 1 else -(-k // 8) * 8  # the batch loops take blocks of 8, 16 or 32 columns
         z = lambda: np.zeros((n, kc))  # noqa: E731
-        x1p, x2p, fp = _staggered(3, n + 2 * bw, kc)
+        xs, (x1p, x2p, fp) = _staggered(3, n + 2 * bw, kc)
+        x2_row = (x2p.ctypes.data - xs.ctypes.data) // xs.strides[0]  # x2's row 0 - bw in the block
         self.st = kernels.State(
-            x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n], f=fp[bw : bw + n],
+            x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n], f=fp[bw : bw + n], xs=xs,
+            xrow=self.ops.mc_col + np.uint64(bw) + self.ops.mc_c * np.uint64(x2_row),
             g=z(), gl=np.zeros(n, dtype=np.int8), amid=np.zeros((nmid, kc)),
             uv=np.zeros((k, nv)), vv=np.zeros((k, nv)), av=np.zeros((k, nv)), bv=np.zeros((k, nv)),
             p=np.zeros((k, ns)), pt=np.zeros((ns4, kc)), active=np.zeros((k, ns), dtype=np.bool_), dl=np.zeros((k, ns)),

@@ -1026,14 +1026,15 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
     and ``comb`` are zero-padded to a multiple of four), left in f, then the Newmark update as the
     next step's x1, x2 (a = a0·u − x1 and v = a1·u − x2 of the step's x1, x2: no velocity or
     acceleration is stored), the midspan accelerations into ``amid``; for the ``lanes`` columns
-    from r0 (a compile-time constant). Each row is read into ``_lanes`` scratch, updated there and
-    written back, so that no loop both reads and writes the state's arrays."""
+    from r0 (a compile-time constant). The row's u is formed in ``_lanes`` scratch, the Newmark
+    update reads x1, x2 from the state and writes scratch, which is then written back: no loop both
+    reads and writes the state's arrays, and no copy of x1, x2 or u is made on the way."""
     literally(lanes)
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = st.f.shape[0]
     r1 = r0 + lanes
     pt, comb, seg = st.pt, st.comb, st.seg
-    t, u, w1, w2, acc = _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes)
+    t, w1, w2, acc = _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes)
     for i in range(n):
         fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
         for r in range(lanes):
@@ -1047,20 +1048,14 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
                 for r in range(lo, hi):
                     t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
         for r in range(lanes):
-            u[r] = t[r]
-        for r in range(lanes):
-            w1[r] = x1i[r]
-        for r in range(lanes):
-            w2[r] = x2i[r]
-        for r in range(lanes):
-            acc[r], w1[r], w2[r] = _newmark(a0, a1, a2, a3, a4, a5, u[r], w1[r], w2[r])
+            acc[r], w1[r], w2[r] = _newmark(a0, a1, a2, a3, a4, a5, t[r], x1i[r], x2i[r])
         m = midx[i]
         if m >= 0:
             am = st.amid[m, r0:r1]
             for r in range(lanes):
                 am[r] = acc[r]
         for r in range(lanes):
-            fi[r] = u[r]
+            fi[r] = t[r]
         for r in range(lanes):
             x1i[r] = w1[r]
         for r in range(lanes):

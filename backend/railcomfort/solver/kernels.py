@@ -51,6 +51,12 @@ _FAST_VEHICLE = {"reassoc", "contract", "nsz", "arcp"}
 # every call cost about 10 ns per array, some 3 µs per step for a single run.
 _KERNEL = {"cache": True, "nogil": True, "_nrt": False}
 
+# The small per-run helpers without fastmath flags, called from functions without them, are
+# inlined into their callers (numba's IR inlining, so they take the caller's flags, which are the
+# same): a call passes every array argument as its fields on the stack, which for the calls of
+# every run at every step cost about a tenth of a batch's run-step.
+_KERNEL_INLINE = {**_KERNEL, "inline": "always"}
+
 if config.DISABLE_JIT:
 
     def _lanes(n):
@@ -653,7 +659,7 @@ def _predict_vehicle(coef, uv, vv, av, mv, cv, kvinv, gv, bv, y1, y2, fv):
         bv[i] = s
 
 
-@njit(**_KERNEL)
+@njit(**_KERNEL_INLINE)
 def _place(rx, rw, rt, rok, x, idx, shp, elem, r, i):
     """Running-surface DOFs and Hermite values under contact point i of slot r at x [m] (none on
     rigid ground), written into the (k, nc, 4) arrays. ``elem`` remembers the element: a wheel
@@ -733,7 +739,7 @@ def _flexibility(spr, idx, shp, slots, cols, S, r):
             S[a, c] = w
 
 
-@njit(**_KERNEL)
+@njit(**_KERNEL_INLINE)
 def _condense(spr, cdof, idx, shp, kvinv, bv, f, rrow, S, W, d0, r):
     """W_ac = e_aᵀK̂_v⁻¹e_c + S_ac (S from ``_flexibility``) and d0_a = e_aᵀB − N_aᵀA − r_a for
     slot r (§6)."""
@@ -749,7 +755,7 @@ def _condense(spr, cdof, idx, shp, kvinv, bv, f, rrow, S, W, d0, r):
             W[a, c] = kvinv[cdof[i], cdof[spr[c]]] + S[a, c]
 
 
-@njit(**_KERNEL)
+@njit(**_KERNEL_INLINE)
 def _compression(coef, W, d0, p, dl, dld, dldd, delta, hertz):
     """Compression δ = d0 − W·p at t_{n+1} and its Newmark rates (the dashpot's history)."""
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
@@ -844,7 +850,7 @@ def _contact(ops, veh, con, st, cache, rr, ctl, scr, lo, hi):
         _correct_vehicle(ops.coef, spr, cdof, p, kvinv, st.uv[r], st.vv[r], st.av[r], st.bv[r])
 
 
-@njit(**_KERNEL)
+@njit(**_KERNEL_INLINE)
 def _record_run(spr, cdof, force, mid, midx, p, idx, shp, us, amid, uv, vv, av, out, row, r):
     """Write slot r's state into output row ``row`` (``us`` the structure's displacements, (n, k))."""
     ns, nc, nv = spr.shape[0], cdof.shape[0], uv.shape[1]
@@ -902,7 +908,7 @@ def _record(ops, con, st, out, ctl):
     return ended
 
 
-@njit(**_KERNEL)
+@njit(**_KERNEL_INLINE)
 def _same_place(spr, idx, shp, r, q):
     """Whether every spring contact of slots r and q stands on the same DOFs with the same shape
     values (runs at the same positions: same speed and start)."""

@@ -955,10 +955,11 @@ def _combine(spr, idx, shp, slots, cols, comb, r):
 
 
 @njit(**_KERNEL)
-def _group(con, st, cache, live, lo, hi):
+def _group(con, st, cache, live, lo, hi, end):
     """Group slots lo to hi − 1 by where their wheels stand (consecutive slots at the same places;
     empty slots join any group), build each group's combined columns and the contact forces by
-    contact ``pt`` (zero for empty slots). Returns the number of groups."""
+    contact ``pt`` (zero for empty slots and for the block's columns hi to end − 1, which hold no
+    run). Returns the number of groups."""
     spr, idx, shp = con.spring, st.idx, st.shp
     ns = spr.shape[0]
     g = 0
@@ -977,6 +978,9 @@ def _group(con, st, cache, live, lo, hi):
         first = r
         _combine(spr, idx, shp, st.slots, cache.cols, st.comb[g], r)
     st.seg[g + 1] = hi
+    for r in range(hi, end):
+        for a in range(st.pt.shape[0]):
+            st.pt[a, r] = 0.0
     return g + 1
 
 
@@ -1045,7 +1049,15 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
         fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
         for r in range(lanes):
             t[r] = fi[r]
-        for g in range(ngroups):  # a group's slots: a variable range, so t stays in memory
+        if ngroups == 1:  # the block is one group (``_group`` zeroes the forces of its empty
+            # columns): fixed trip counts, t stays in registers
+            for c in range(0, pt.shape[0], 4):
+                h0, h1, h2, h3 = comb[0, c, i], comb[0, c + 1, i], comb[0, c + 2, i], comb[0, c + 3, i]
+                p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
+                for r in range(lanes):
+                    t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+        for g in range(ngroups if ngroups > 1 else 0):  # a group's slots: a variable range, so t
+            # stays in memory
             # unsigned bounds: no negative-index handling, so that the loop vectorises
             lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
             for c in range(0, pt.shape[0], 4):
@@ -1202,7 +1214,7 @@ def _advance(ops, veh, con, rr, ctl, st, cache, out, scr, max_steps):
             if k == 1:
                 _correct_one(ops.coef, con, st, cache, *one)
             else:
-                ngroups = _group(con, st, cache, ctl.live, r0, min(r0 + lanes, width))
+                ngroups = _group(con, st, cache, ctl.live, r0, min(r0 + lanes, width), r0 + lanes)
                 _correct_block(ops.coef, ops.midx, st, ngroups, r0, lanes)
             r0 += lanes
         if k > 1:

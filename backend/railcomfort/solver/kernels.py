@@ -528,11 +528,11 @@ def _solve_block(ops, st, r0, lanes):
 def _correct_block(coef, midx, st, ngroups, r0, lanes):
     """``_correct_lanes`` for the block of ``lanes`` (32, 16 or 8) columns from r0."""
     if lanes == 32:
-        _correct_lanes(coef, midx, st, ngroups, r0, 32)
+        _correct_lanes(coef, midx, st, ngroups, r0, 32, 16)
     elif lanes == 16:
-        _correct_lanes(coef, midx, st, ngroups, r0, 16)
+        _correct_lanes(coef, midx, st, ngroups, r0, 16, 16)
     else:
-        _correct_lanes(coef, midx, st, ngroups, r0, 8)
+        _correct_lanes(coef, midx, st, ngroups, r0, 8, 8)
 
 
 @njit(**_KERNEL, fastmath=_FAST)
@@ -1030,21 +1030,25 @@ def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
-def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
+def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
     """u = A + Σ_a p_a·K̂⁻¹N_a (the response to the contact loads: each group's combined columns
     weighted by its runs' forces, a rank-ns update across the runs, four contacts per pass; ``pt``
     and ``comb`` are zero-padded to a multiple of four), left in f, then the Newmark update as the
     next step's x1, x2 (a = a0·u − x1 and v = a1·u − x2 of the step's x1, x2: no velocity or
     acceleration is stored), the midspan accelerations into ``amid``; for the ``lanes`` columns
-    from r0 (a compile-time constant). The row's u is formed in ``_lanes`` scratch, the Newmark
-    update reads x1, x2 from the state and writes scratch, which is then written back: no loop both
-    reads and writes the state's arrays, and no copy of x1, x2 or u is made on the way."""
+    from r0 (a compile-time constant). The row's u is formed in ``_lanes`` scratch; the Newmark
+    update reads x1, x2 from the state and writes scratch, which is then written back (no loop both
+    reads and writes the state's arrays, and no copy of x1, x2 or u is made on the way), ``half``
+    columns at a time (16 of a block of 32: u, the new x1 and x2 of 32 runs would need 24 of the 16
+    vector registers, and the scratch went through the stack); a midspan row's acceleration is the
+    update's own first result, formed on its own for that row."""
     literally(lanes)
+    literally(half)
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = st.f.shape[0]
     r1 = r0 + lanes
     pt, comb, seg = st.pt, st.comb, st.seg
-    t, w1, w2, acc = _lanes(lanes), _lanes(lanes), _lanes(lanes), _lanes(lanes)
+    t, w1, w2 = _lanes(lanes), _lanes(half), _lanes(half)
     for i in range(n):
         fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
         for r in range(lanes):
@@ -1065,19 +1069,20 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes):
                 p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
                 for r in range(lo, hi):
                     t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
-        for r in range(lanes):
-            acc[r], w1[r], w2[r] = _newmark(a0, a1, a2, a3, a4, a5, t[r], x1i[r], x2i[r])
         m = midx[i]
-        if m >= 0:
+        if m >= 0:  # the acceleration of a midspan row, as the update below forms it
             am = st.amid[m, r0:r1]
             for r in range(lanes):
-                am[r] = acc[r]
+                am[r] = _newmark(a0, a1, a2, a3, a4, a5, t[r], x1i[r], x2i[r])[0]
+        for q in range(0, lanes, half):
+            for r in range(half):
+                _, w1[r], w2[r] = _newmark(a0, a1, a2, a3, a4, a5, t[q + r], x1i[q + r], x2i[q + r])
+            for r in range(half):
+                x1i[q + r] = w1[r]
+            for r in range(half):
+                x2i[q + r] = w2[r]
         for r in range(lanes):
             fi[r] = t[r]
-        for r in range(lanes):
-            x1i[r] = w1[r]
-        for r in range(lanes):
-            x2i[r] = w2[r]
 
 
 @njit(cache=True, nogil=True)

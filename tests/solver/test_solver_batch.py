@@ -337,8 +337,21 @@ def test_work_chunks_by_cost_balance_the_work_and_keep_each_place_together():
             assert len(chunks) == 2 and set(pieces.values()) == {1}
             assert spent[0] - spent[1] <= 10 * steps[90]
         else:
-            # a speed's 300 runs in three pieces of 100, each piece a chunk of its own
+            # a speed's 300 runs in three pieces, each a chunk of its own: whole rounds of 32 runs
+            # and the rest (12) in one of them, so that one round per speed has empty columns
             assert set(pieces.values()) == {3} and all(len({it[0] for it in c}) == 1 for c in chunks)
+            sizes = {v: sorted(len(c) for c in chunks if c[0][0] == v) for v in steps}
+            assert all(s == [96, 96, 108] for s in sizes.values())
+
+
+def test_pieces_of_a_set_are_whole_rounds_of_a_batch_but_one():
+    from railcomfort.solver.batch import CHUNK_RUNS, DEFAULT_BATCH, _piece_sizes
+
+    for n in range(1, 1200):
+        sizes = _piece_sizes(n)
+        assert sum(sizes) == n and max(sizes) <= CHUNK_RUNS and min(sizes) > 0, n
+        assert sum(1 for s in sizes[:-1] if s % DEFAULT_BATCH) == 0, n  # only the last has a partial round
+        assert len(sizes) <= -(-n // CHUNK_RUNS) + 4, n  # not many more pieces than the fewest
 
 
 def test_batch_slots_fit_the_sets_of_runs_at_the_same_places():

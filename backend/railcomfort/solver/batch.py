@@ -50,6 +50,21 @@ CHUNK_RUNS = 4 * DEFAULT_BATCH
 reports its progress when it ends, so a large study reports every few lockstep batches."""
 
 
+def _piece_sizes(n: int) -> list[int]:
+    """Sizes of the near-equal pieces, at most :data:`CHUNK_RUNS` each, that n runs at the same
+    places are cut into: whole rounds of :data:`DEFAULT_BATCH` runs each, the rest in the last, so
+    that only one round of the set's batches runs with columns left empty (300 runs: 96, 96, 108,
+    not three pieces of 100, each of whose last four runs took a block of 8 columns alone)."""
+    parts = max(1, math.ceil(n / CHUNK_RUNS))
+    rounds, rest = divmod(n, DEFAULT_BATCH)
+    while True:
+        sizes = [DEFAULT_BATCH * (rounds * (j + 1) // parts - rounds * j // parts) for j in range(parts)]
+        sizes[-1] += rest
+        if max(sizes) <= CHUNK_RUNS:
+            return [size for size in sizes if size]
+        parts += 1
+
+
 def work_chunks(
     items: Sequence[T],
     workers: int,
@@ -64,7 +79,8 @@ def work_chunks(
     With ``cost`` (an item's work, e.g. its time steps) and ``place`` (items with equal places
     stand at the same wheel positions: same speed and start): chunks balanced by work. The items
     of one place stay together (their batch shares the columns under the wheels; a place with
-    more than :data:`CHUNK_RUNS` items is cut into near-equal pieces), and the pieces go, dearest
+    more than :data:`CHUNK_RUNS` items is cut into near-equal pieces of whole rounds of
+    :data:`DEFAULT_BATCH`, ``_piece_sizes``), and the pieces go, dearest
     first, to the cheapest chunk with room for them (the largest-first rule) among
     ``max(workers, items / CHUNK_RUNS)`` chunks: one chunk per worker for a small study, each a
     mix of long and short runs that one lockstep batch works through in lanes of slots (a slot
@@ -79,9 +95,10 @@ def work_chunks(
         sets.setdefault(place(item) if place is not None else i, []).append(i)
     pieces: list[list[int]] = []
     for members in sets.values():
-        parts = math.ceil(len(members) / CHUNK_RUNS)
-        bounds = [round(j * len(members) / parts) for j in range(parts + 1)]
-        pieces += [members[a:b] for a, b in zip(bounds, bounds[1:])]
+        start = 0
+        for size in _piece_sizes(len(members)):
+            pieces.append(members[start : start + size])
+            start += size
     pieces.sort(key=lambda piece: -sum(costs[i] for i in piece))
     chunks: list[list[int]] = [[] for _ in range(max(workers, math.ceil(len(items) / CHUNK_RUNS)))]
     spent = [0.0] * len(chunks)

@@ -20,11 +20,12 @@ FAST = {"preset": "moving-force-benchmark"}
 WITH_LOCATIONS = "sprung-mass-benchmark"
 """A cheap preset whose summary has a comfort location (car_body): for sweep tables."""
 
-MEDIUM = {"preset": "paper-example", "overrides": {"simulation.speed": 5.0}}
-"""About three seconds of kernel time."""
+MEDIUM = {"preset": "paper-example", "overrides": {"simulation.speed": 4.0, "bridge.spans": 2}}
+"""41 000 steps, about 1.2 s of kernel time here: long enough to see a run running and kill its
+worker before it ends (the 5 m/s run this once was had become 0.35 s, as the kernel grew faster)."""
 
 SLOW = {"preset": "paper-example", "overrides": {"simulation.speed": 2.0, "bridge.spans": 2}}
-"""Several seconds of kernel time: long enough to watch progress and cancel it."""
+"""82 000 steps, about 2 s of kernel time here: long enough to watch progress and cancel it."""
 
 
 class RecordingExecutor:

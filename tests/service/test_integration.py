@@ -98,7 +98,9 @@ def test_a_run_from_submission_to_histories(backend: tuple[str, Api]) -> None:
 
 def test_progress_streams_over_sse(backend: tuple[str, Api]) -> None:
     _, api = backend
-    run = api.submit({"preset": "paper-example", "overrides": {"simulation.speed": 8.0}})
+    # a run whose time loop lasts seconds, many of the monitor's 0.2 s ticks: at 8 m/s the loop took
+    # about 0.2 s, and a run could end between two ticks, its stream showing progress 0 until done
+    run = api.submit(SLOW)
     events = list(sse_events(api.c, f"/api/runs/{run['id']}/events", timeout=240))
     kinds = [e for e, _ in events]
     assert kinds[-2:] == ["result", "end"] and events[-1][1] == {"status": "succeeded"}

@@ -54,7 +54,7 @@ _KERNEL = {"cache": True, "nogil": True, "_nrt": False}
 # The small per-run helpers without fastmath flags, called from functions without them, are
 # inlined into their callers (numba's IR inlining, so they take the caller's flags, which are the
 # same): a call passes every array argument as its fields on the stack, which for the calls of
-# every run at every step cost about a tenth of a batch's run-step.
+# every run at every step came to about 7 % of a batch's kernel time in a profile.
 _KERNEL_INLINE = {**_KERNEL, "inline": "always"}
 
 if config.DISABLE_JIT:
@@ -299,9 +299,10 @@ class Operators(NamedTuple):
     form's order: columns ascending and at each column M's term, then C's; ``mc_col`` the column,
     ``mc_c`` 1 for C's term, ``mc_val`` the coefficient; their pointers and indices unsigned;
     loops across the runs, no zero work). Both apply the non-zeros in the same order (a zero of
-    the band adds nothing), so a run gives the same bits alone or in a batch. ``rx, rw, rt, rok`` describe the running surface (node
-    positions [m], deflection and rotation DOFs, element-on-structure flags), ``mid`` the midspan
-    DOFs and ``midx`` (n,) the row of ``State.amid`` that holds DOF i's acceleration (−1: none).
+    the band adds nothing), so a run gives the same bits alone or in a batch. ``rx, rw, rt, rok``
+    describe the running surface (node positions [m], deflection and rotation DOFs,
+    element-on-structure flags), ``mid`` the midspan DOFs and ``midx`` (n,) the row of
+    ``State.amid`` that holds DOF i's acceleration (−1: none).
     """
 
     coef: np.ndarray
@@ -1053,22 +1054,23 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
         fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
         for r in range(lanes):
             t[r] = fi[r]
-        if ngroups == 1:  # the block is one group (``_group`` zeroes the forces of its empty
-            # columns): fixed trip counts, t stays in registers
+        if ngroups == 1:
+            # the block is one group (``_group`` zeroes the forces of its empty columns): fixed
+            # trip counts, t stays in registers
             for c in range(0, pt.shape[0], 4):
                 h0, h1, h2, h3 = comb[0, c, i], comb[0, c + 1, i], comb[0, c + 2, i], comb[0, c + 3, i]
                 p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
                 for r in range(lanes):
                     t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
-        for g in range(ngroups if ngroups > 1 else 0):  # a group's slots: a variable range, so t
-            # stays in memory
-            # unsigned bounds: no negative-index handling, so that the loop vectorises
-            lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
-            for c in range(0, pt.shape[0], 4):
-                h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
-                p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
-                for r in range(lo, hi):
-                    t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+        else:
+            for g in range(ngroups):  # a group's slots: a variable range, so t stays in memory
+                # unsigned bounds: no negative-index handling, so that the loop vectorises
+                lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
+                for c in range(0, pt.shape[0], 4):
+                    h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
+                    p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
+                    for r in range(lo, hi):
+                        t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
         m = midx[i]
         if m >= 0:  # the acceleration of a midspan row, as the update below forms it
             am = st.amid[m, r0:r1]

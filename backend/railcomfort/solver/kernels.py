@@ -1062,15 +1062,16 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
                 p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
                 for r in range(lanes):
                     t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
-        else:
-            for g in range(ngroups):  # a group's slots: a variable range, so t stays in memory
-                # unsigned bounds: no negative-index handling, so that the loop vectorises
-                lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
-                for c in range(0, pt.shape[0], 4):
-                    h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
-                    p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
-                    for r in range(lo, hi):
-                        t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+        # several groups: each group's slots are a variable range, so t stays in memory (a loop
+        # of no trips for one group compiles to a batch 2-3 % faster than an else branch)
+        for g in range(ngroups if ngroups > 1 else 0):
+            # unsigned bounds: no negative-index handling, so that the loop vectorises
+            lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
+            for c in range(0, pt.shape[0], 4):
+                h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
+                p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
+                for r in range(lo, hi):
+                    t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
         m = midx[i]
         if m >= 0:  # the acceleration of a midspan row, as the update below forms it
             am = st.amid[m, r0:r1]

@@ -36,8 +36,8 @@ T = TypeVar("T")
 
 MIN_BATCH = 4
 """Fewest runs that a batch takes when ``batch_size`` allows more: below it the loops across the
-runs cost more than they save (k = 2 runs at about 0.8× the single-run speed), so smaller groups
-go through ``simulate`` one by one."""
+runs save nothing (k = 2 runs at about the single-run speed per run-step, k = 4 at twice it), so
+smaller groups go through ``simulate`` one by one."""
 
 DEFAULT_BATCH = 32
 """Most slots per batch when ``batch_size`` is not given (about the best k of

@@ -506,7 +506,8 @@ def _block_width(r0, k, cap):
     """How many columns the block of runs from r0 takes: 32 while more than 16 of the first k
     slots are left, 16 while more than 8 are, else 8; within the cap columns of the state (a
     multiple of 8). Blocks of 16 for 32 runs (which would keep a block's x1, x2 and f in a core's
-    level-2 cache through a step) measured 15–20 % slower per run-step."""
+    level-2 cache through a step) measured 15–25 % slower per run-step, blocks of 48 for 48 runs
+    about 15 % slower than 32 for 32."""
     if k - r0 > 16 and r0 + 32 <= cap:
         return 32
     if k - r0 > 8 and r0 + 16 <= cap:

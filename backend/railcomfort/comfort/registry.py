@@ -71,6 +71,12 @@ class Limit:
     label: str
 
 
+def _spectrum(a: np.ndarray) -> np.ndarray:
+    """rfft of the mean-removed record(s) ``a`` along axis 0: the spectrum every spectral index
+    reads, of the records themselves or of a basis they are combinations of."""
+    return np.fft.rfft(a - a.mean(axis=0), axis=0)
+
+
 class Signals:
     """One location's record, with its spectrum and weighted histories computed once and shared
     by the indices.
@@ -123,8 +129,7 @@ class Signals:
     @cached_property
     def spectrum(self) -> np.ndarray:
         """rfft of the mean-removed record(s) along axis 0 [m/s²]: the one FFT the spectral indices share."""
-        a = self.acceleration
-        return np.fft.rfft(a - a.mean(axis=0), axis=0)
+        return _spectrum(self.acceleration)
 
     def sperling_form(self, method: str) -> np.ndarray:
         """Sperling Wz of the record(s) in the form ``method`` ("filter" or "peak"), each form
@@ -544,7 +549,7 @@ def evaluate_many(
     block = Signals(acceleration, dt, displacement, sperling_method)
     if basis is not None:
         b, c = basis
-        parts = np.fft.rfft(b - b.mean(axis=0), axis=0)
+        parts = _spectrum(b)
         block.__dict__["spectrum"] = np.asfortranarray(parts.real @ c + 1j * (parts.imag @ c))
     columns = [block.column(j) for j in range(k)]
     chosen = _chosen(names, displacement is not None)

@@ -188,10 +188,10 @@ _VECTORISED: set[tuple[bool, bool]] = set()
 through ``kernels.vectorised``: typing the arguments again costs about 1 ms."""
 
 
-def _staggered(count: int, rows: int, cols: int) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The block and ``count`` zero (rows, cols) arrays in it, each starting on a 64-byte boundary (a
-    cache line: no vector load across two lines when cols is a multiple of 8) and about 1.3 kB
-    further into a 4 kB page than the one before. Separate large arrays start wherever the
+def _staggered(count: int, rows: int, cols: int) -> tuple[np.ndarray, list[int], list[np.ndarray]]:
+    """The block, ``count`` first rows in it and the zero (rows, cols) arrays from them, each
+    starting on a 64-byte boundary (a cache line: no vector load across two lines when cols is a
+    multiple of 8) and about 1.3 kB further into a 4 kB page than the one before. Separate large arrays start wherever the
     allocator puts them, often 16 bytes into a page, with row i of each at the same low address
     bits: the solve of a batch of 32 then took 1.6 to 2.4 µs per run-step from one process to
     the next, and mostly 1.5 to 1.7 µs laid out like this."""
@@ -200,7 +200,8 @@ def _staggered(count: int, rows: int, cols: int) -> tuple[np.ndarray, list[np.nd
     raw = np.zeros(size + 8)
     start = (-raw.ctypes.data % 64) // 8
     block = raw[start : start + size].reshape(count * (rows + pad), cols)
-    return block, [block[j * (rows + pad) : j * (rows + pad) + rows] for j in range(count)]
+    starts = [j * (rows + pad) for j in range(count)]
+    return block, starts, [block[a : a + rows] for a in starts]
 
 
 def _mid_rows(n: int, mid: np.ndarray) -> np.ndarray:
@@ -303,8 +304,7 @@ class Lockstep:
         ns4 = -(-ns // 4) * 4  # the correct stage takes the contacts four at a time (zero-padded)
         kc = 1 if k == 1 else -(-k // 8) * 8  # the batch loops take blocks of 8, 16 or 32 columns
         z = lambda: np.zeros((n, kc))  # noqa: E731
-        xs, (x1p, x2p, fp) = _staggered(3, n + 2 * bw, kc)
-        x2_row = (x2p.ctypes.data - xs.ctypes.data) // xs.strides[0]  # x2's row 0 - bw in the block
+        xs, (_, x2_row, _), (x1p, x2p, fp) = _staggered(3, n + 2 * bw, kc)  # x1p starts at row 0
         self.st = kernels.State(
             x1p=x1p, x2p=x2p, fp=fp, x1=x1p[bw : bw + n], x2=x2p[bw : bw + n], f=fp[bw : bw + n], xs=xs,
             xrow=self.ops.mc_col + np.uint64(bw) + self.ops.mc_c * np.uint64(x2_row),

@@ -225,3 +225,31 @@ def test_records_given_as_combinations_of_a_basis_give_what_their_own_ffts_give(
     doubled = comfort.evaluate_many(seats, DT, names=names, ratings=False, basis=(b, 2 * c))
     assert doubled[0]["iso2631_wk_rms"] == pytest.approx(2 * plain[0]["iso2631_wk_rms"], rel=1e-12)
     assert doubled[0]["max_abs_acceleration"] == plain[0]["max_abs_acceleration"]
+
+
+def test_every_index_of_records_combined_from_a_shared_basis_is_what_the_records_give():
+    """A car's locations and seats share one Signals of their basis records: every index (the
+    weighted-history ones, Wk and Wb, included) equals the records' own evaluation to 1e-12 on a
+    prime-length record, and the basis's spectrum and weighted histories are computed once."""
+    from railcomfort.comfort.registry import Signals
+
+    rng = np.random.default_rng(12)
+    n = 4001
+    b = np.column_stack([rng.standard_normal(n), 0.1 * rng.standard_normal(n), np.sin(np.arange(n) * 0.05)])
+    disp = np.asfortranarray(np.cumsum(np.cumsum(b, axis=0), axis=0)[:, :2] * DT**2)
+    shared = Signals(b, DT)
+    for c in (
+        np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+        np.array([[1.0, 1.0], [-8.0, 8.0], [0.5, 0.0]]),
+    ):
+        records = np.asfortranarray(b @ c)
+        plain = comfort.evaluate_many(records, DT, displacement=disp)
+        combined = comfort.evaluate_many(records, DT, displacement=disp, basis=(shared, c))
+        assert set(plain[0]) == set(combined[0]) and len(plain[0]) > 20
+        for one, other in zip(plain, combined):
+            for name, value in one.items():
+                if isinstance(value, float):
+                    assert other[name] == pytest.approx(value, rel=1e-12, abs=1e-15), name
+                else:
+                    assert other[name] == value, name
+    assert {"spectrum", "wk", "wb"} <= set(shared.__dict__)  # the basis's FFTs, once for both blocks

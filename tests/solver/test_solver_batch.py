@@ -371,11 +371,13 @@ def test_batch_slots_fit_the_sets_of_runs_at_the_same_places():
 
 
 def test_results_without_histories_keep_the_summary():
+    # the summary-only path forms no velocity or contact histories; its summary is the full path's
     base = rc.presets.get("paper-example")
     cases = [base.updated({"simulation.speed": 70.0, "irregularity.seed": s}) for s in (1, 2, 3, 4)]
     seen = {}
     light = simulate_many(cases, histories=False, on_result=lambda i, r: seen.setdefault(i, len(r.histories)))
     full = simulate_many(cases)
-    assert all(r.histories == {} for r in light) and min(seen.values()) > 0  # on_result saw them
+    assert all(r.histories == {} for r in light) and set(seen.values()) == {0}  # on_result too
+    assert all(len(r.histories) > 50 for r in full)
     for a, b in zip(light, full):
         _assert_same_summary(a.summary, b.summary)

@@ -209,10 +209,11 @@ def test_train_of_two_cars_reports_prefixed_names():
 
 
 def test_every_location_history_is_its_vector_times_the_dof_histories():
-    # result._histories takes a location's motion from the DOFs its vector reads; it must equal
-    # the whole product q·c, for one-DOF locations (bit for bit) and for the car-body ends (z ∓ l·φ)
+    # result._motion forms every location's motion as one product of the locations' vectors with
+    # the DOF records; it must equal q·c location by location, for one-DOF locations (bit for bit)
+    # and for the car-body ends (z ∓ l·φ)
     from railcomfort.solver.newmark import integrate
-    from railcomfort.solver.result import _histories
+    from railcomfort.solver.result import _histories, _motion
 
     case = rc.presets.get("paper-example").updated(
         {
@@ -225,7 +226,7 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
     system = build_system(case)
     raw = integrate(system)
     n = raw.steps_done + 1
-    h, acc = _histories(system, raw, n)
+    h = _histories(system, raw, n, _motion(system, raw, n))
     disp = raw.uv[:n] - system.uv_ref[None, :]
     two_dof = 0
     for name, c in system.vehicle.locations.items():
@@ -236,7 +237,6 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
                 np.testing.assert_array_equal(got, want, err_msg=f"{name}_{quantity}")
             else:
                 np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.max(np.abs(want)), err_msg=name)
-        assert acc[name] is h[f"{name}_acceleration"]
     assert two_dof >= 4  # the front and rear ends of both car bodies
 
 

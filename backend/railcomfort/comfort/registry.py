@@ -71,6 +71,11 @@ class Limit:
     label: str
 
 
+def _combined(b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The columns of ``b`` (N, m) combined by ``c`` (m, k): b·c as a column-major (N, k) block."""
+    return (c.T @ b.T).T
+
+
 def _spectrum(a: np.ndarray) -> np.ndarray:
     """rfft of the mean-removed record(s) ``a`` along axis 0: the spectrum every spectral index
     reads, of the records themselves or of a basis they are combinations of."""
@@ -114,6 +119,8 @@ class Signals:
         self.sperling_method = sperling_method
         self._block: Signals | None = None  # the block this record is a column of (``column``)
         self._j = 0
+        # (basis, C) when the records are the basis's records combined by C (``evaluate_many``)
+        self._basis: tuple[Signals, np.ndarray] | None = None
 
     @property
     def duration(self) -> float:
@@ -128,7 +135,11 @@ class Signals:
 
     @cached_property
     def spectrum(self) -> np.ndarray:
-        """rfft of the mean-removed record(s) along axis 0 [m/s²]: the one FFT the spectral indices share."""
+        """rfft of the mean-removed record(s) along axis 0 [m/s²]: the one FFT the spectral indices
+        share (records combined from a basis: the basis's spectra combined, the FFT being linear)."""
+        if self._basis is not None:
+            basis, c = self._basis
+            return _combined(basis.spectrum.real, c) + 1j * _combined(basis.spectrum.imag, c)
         return _spectrum(self.acceleration)
 
     def sperling_form(self, method: str) -> np.ndarray:
@@ -155,6 +166,9 @@ class Signals:
         A column of a block takes its column of the block's."""
         if self._block is not None:
             return np.ascontiguousarray(getattr(self._block, weighting)[:, self._j])
+        if self._basis is not None:
+            basis, c = self._basis
+            return _combined(getattr(basis, weighting), c)
         n = self.acceleration.shape[0]
         h = response_on_grid(weighting, "en12299", n, self.dt)
         y = np.fft.irfft(self.spectrum * (h if self.spectrum.ndim == 1 else h[:, None]), n=n, axis=0)
@@ -540,17 +554,18 @@ def evaluate_many(
 
     An index declared ``columns=True`` is computed for every column at once (one FFT of the
     block for the spectral ones); any other index column by column. ``basis`` = (B, C), when
-    every record is a combination of m < k others, ``acceleration == B @ C`` with B (N, m) and
-    C (m, k) (a carriage's seats: the car body's bounce and pitch and the passengers' own
-    motions): the spectrum is then that of B combined by C, m FFTs instead of k (the FFT is
-    linear; the values agree with the records' own FFTs to rounding, about 1e-15).
+    every record is a combination of m others, ``acceleration == B @ C`` with B (N, m) and
+    C (m, k) (a car's locations and seats: combinations of its body's bounce and pitch and the
+    passengers' motions): the spectrum and the Wk and Wb histories are then those of B combined
+    by C, m FFTs instead of k (the FFT and the weightings are linear; the values agree with the
+    records' own to rounding, about 1e-15). B may be a :class:`Signals` of the basis records,
+    whose FFTs are then shared by every block combined from it (a car's locations and its seats).
     """
     k = acceleration.shape[1]
     block = Signals(acceleration, dt, displacement, sperling_method)
     if basis is not None:
         b, c = basis
-        parts = _spectrum(b)
-        block.__dict__["spectrum"] = np.asfortranarray(parts.real @ c + 1j * (parts.imag @ c))
+        block._basis = (b if isinstance(b, Signals) else Signals(b, dt), np.asarray(c, dtype=float))  # noqa: SLF001
     columns = [block.column(j) for j in range(k)]
     chosen = _chosen(names, displacement is not None)
     values: dict[str, list] = {}

@@ -115,11 +115,12 @@ def work_chunks(
     return [[items[i] for i in chunks[j]] for j in order]
 
 
-def finish(system: System, raw: Raw, warnings: list[str], started: float) -> Result:
+def finish(system: System, raw: Raw, warnings: list[str], started: float, histories: bool = True) -> Result:
     """The Result of a finished integration, the one path for ``simulate`` and ``simulate_many``:
     raises SolveCancelled when cancelled, warns about contact chatter, gives a failed Result when
     the integration went non-finite, else builds the Result (``started``: perf_counter at the
-    run's start, for the wall time in ``summary["cost"]``)."""
+    run's start, for the wall time in ``summary["cost"]``; ``histories=False``: the summary only,
+    see ``build_result``)."""
     case = system.case
     if raw.status == kernels.STATUS_CANCELLED:
         raise SolveCancelled(f"cancelled after {raw.steps_done} of {system.nsteps} steps")
@@ -132,7 +133,7 @@ def finish(system: System, raw: Raw, warnings: list[str], started: float) -> Res
         msg = f"the integration became non-finite at step {raw.steps_done} of {system.nsteps}"
         return Result(case=case, summary={"status": "failed", "message": msg}, histories={}, warnings=warnings,
                       status="failed", message=msg)  # fmt: skip
-    return build_result(system, raw, warnings, started=started)
+    return build_result(system, raw, warnings, started=started, histories=histories)
 
 
 def _order(system: System, index: int) -> tuple:
@@ -184,8 +185,9 @@ def simulate_many(
     on_result : callable, optional
         ``on_result(i, result)`` as each run ends (not in input order).
     histories : bool, optional
-        False: each Result is returned without its histories (they are dropped once
-        ``on_result`` has seen the run), so a chunk of many long runs holds summaries only.
+        False: each Result, also the one ``on_result`` sees, comes without its histories, and
+        the histories that the summary does not read are never formed (the summary is the
+        same), so a chunk of many long runs holds summaries only.
 
     Returns
     -------
@@ -218,10 +220,10 @@ def simulate_many(
     results: list[Result | None] = [None] * len(cases)
 
     def done(i: int, res: Result) -> None:
-        if on_result is not None:
-            on_result(i, res)
         if not histories:
             res.histories = {}
+        if on_result is not None:
+            on_result(i, res)
         results[i] = res
 
     def cancelled(i: int, message: str) -> Result:
@@ -259,7 +261,7 @@ def simulate_many(
                 system, warnings, build_seconds = built.pop(run.index)
                 started = time.perf_counter() - build_seconds - run.kernel_seconds
                 try:
-                    done(run.index, finish(system, raw, warnings, started))
+                    done(run.index, finish(system, raw, warnings, started, histories=histories))
                 except SolveCancelled as exc:
                     done(run.index, cancelled(run.index, str(exc)))
     return results  # type: ignore[return-value]

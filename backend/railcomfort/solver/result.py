@@ -202,95 +202,133 @@ def _span(mask: np.ndarray) -> slice | np.ndarray:
     return mask
 
 
-def _carriage(system: System, acc: dict[str, np.ndarray], mask: np.ndarray, prefix: str = "") -> dict | None:
-    """Comfort at ``carriage_points`` seats along the body of the car whose names start with ``prefix``."""
-    case = system.case
+def _seats(system: System, prefix: str = "") -> tuple[np.ndarray, np.ndarray] | None:
+    """The ``carriage_points`` seats along the body of the car whose names start with ``prefix``:
+    their positions s [m] and their vectors over the vehicle DOFs (DOFs, seats), or None (no car
+    body or no passengers). Seat j is the rigid body at s_j plus the passengers' own motion
+    interpolated linearly between the groups (constant beyond the outermost ones)."""
+    case, ve = system.case, system.vehicle
     groups = case.passengers.groups
     if case.vehicle.type != "car" or not groups:
         return None
     half = case.vehicle.car_length / 2
     s = np.linspace(-half, half, case.evaluation.carriage_points)
-    zc, phic = (
-        system.vehicle.dof_names.index(f"{prefix}car_body_bounce"),
-        system.vehicle.dof_names.index(f"{prefix}car_body_pitch"),
-    )
-    ac, aphi = acc["_dof"][zc], acc["_dof"][phic]
+    body = np.zeros((ve.ndof, 2))  # bounce z and pitch φ: the rigid body at x moves z − x·φ
+    body[ve.dof_names.index(f"{prefix}car_body_bounce"), 0] = 1.0
+    body[ve.dof_names.index(f"{prefix}car_body_pitch"), 1] = 1.0
     sg = np.array([g.position for g in groups])
     order = np.argsort(sg)
-    rel = np.stack([acc[f"{prefix}passenger_{g.name}"] - (ac - g.position * aphi) for g in groups], axis=1)[
-        :, order
-    ]
-    # seat j: the rigid body at s_j plus the passengers' own motion interpolated linearly
-    # between the groups (constant beyond the outermost ones); all seats as the columns of one block
+    # a group's own motion: its passenger less the rigid body under it
+    own = np.column_stack(
+        [ve.locations[f"{prefix}passenger_{groups[g].name}"] - body[:, 0] + sg[g] * body[:, 1] for g in order]
+    )
     eye = np.eye(len(groups))
     w = np.array([np.interp(s, sg[order], eye[g]) for g in range(len(groups))])  # (groups, seats)
-    # every seat combines the same 2 + groups records (bounce, pitch, each group's own motion) by
-    # its column of c: the seats are b·c, and their spectra those of b combined by c. The window
-    # is a contiguous span of samples; built as (seats, samples) rows, whose transpose, the
-    # (samples, seats) block, is column-major as the comfort block keeps it (no copy there)
-    rows = _span(mask)
-    b = np.column_stack([ac[rows], aphi[rows], rel[rows]])
-    c = np.vstack([np.ones_like(s), -s, w])
-    seats = (c.T @ b.T).T
-    names = comfort.carriage_indices()  # the registry says which indices go along the carriage
-    seat_values = comfort.evaluate_many(
-        seats,
-        system.dt,
-        names=names,
-        sperling_method=case.evaluation.sperling_method,
-        ratings=False,
-        basis=(b, c),
-    )
-    values = {name: [v[name] for v in seat_values] for name in names}
-    wz = values["sperling"]
-    worst = int(np.argmax(wz))
-    return {
-        "positions": [float(v) for v in s],
-        **values,
-        "sperling_method": case.evaluation.sperling_method,
-        "worst_position": float(s[worst]),
-        "worst_sperling": wz[worst],
-    }
+    return s, body @ np.vstack([np.ones_like(s), -s]) + own @ w
 
 
-def _carriages(system: System, acc: dict[str, np.ndarray], masks: list[np.ndarray]) -> list[dict]:
-    """Every car's carriage profile, ``{"car": k, ...}`` (k = 1 the first car, whose profile is ``carriage``)."""
-    out = []
-    for k, prefix in enumerate(system.vehicle.car_prefixes):
-        profile = _carriage(system, acc, masks[k], prefix)
-        if profile is not None:
-            out.append({"car": k + 1, **profile})
-    return out
+def _window(records: np.ndarray, which, span: slice | np.ndarray) -> np.ndarray:
+    """The window ``span`` (a slice or a mask of samples) of the records ``which`` of ``records``
+    (one record per row): a column-major (samples, records) block, as the comfort block keeps
+    it, gathered in one copy."""
+    rows = records[which, span] if isinstance(span, slice) else records[np.ix_(which, np.flatnonzero(span))]
+    return rows.T
 
 
-def _combination(q: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Σ_j c_j·q[j] over the non-zero c_j only, in ascending j (q: one DOF's history per row)."""
-    nz = np.flatnonzero(c)
-    if nz.size == 0:
-        return np.zeros(q.shape[1])
-    out = q[nz[0]] * c[nz[0]]
-    for j in nz[1:]:
-        out += q[j] * c[j]
-    return out
+def _motion(system: System, raw: Raw, n: int, velocity: bool = True) -> dict[str, np.ndarray]:
+    """Every location's displacement (from its static position), velocity (when asked for) and
+    acceleration, one row per location in the order of ``vehicle.locations``: the locations'
+    vectors times the DOF records, one product per quantity (the kernel records one step per row;
+    a one-DOF location's row is that DOF's record, bit for bit)."""
+    ve = system.vehicle
+    c = np.array(list(ve.locations.values()), dtype=float).reshape(len(ve.locations), ve.ndof)
+    records = {"displacement": raw.uv[:n] - system.uv_ref, "acceleration": raw.av[:n]}
+    if velocity:
+        records["velocity"] = raw.vv[:n]
+    return {quantity: c @ q.T for quantity, q in records.items()}
 
 
-def _histories(system: System, raw: Raw, n: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """The run's named histories (docs/interfaces.md) and the accelerations the comfort part reads
-    (``"_dof"``: every vehicle DOF's, one per row; each location by name)."""
-    ve, st = system.vehicle, system.structure
+def _car_of(system: System, name: str) -> int:
+    """The car (0 the first) a location belongs to, from its name's prefix."""
+    return 0 if "." not in name else system.vehicle.car_prefixes.index(name.split(".")[0] + ".")
+
+
+COMFORT_ROLES = ("car_body", "passenger")
+"""The vehicle locations whose comfort is rated (``VehicleModel.roles``)."""
+
+
+def _comfort(
+    system: System, raw: Raw, n: int, masks: list[np.ndarray], motion: dict[str, np.ndarray]
+) -> tuple[dict[str, dict], list[dict]]:
+    """Every car-body and passenger location's comfort summary over its car's window, and every
+    car's carriage profile (``{"car": k, ...}``, k = 1 the first car).
+
+    A car's rated locations and its seats are all combinations of a few DOFs (its body's bounce
+    and pitch, its passengers): their spectra and weighted histories come from those DOFs'
+    records, one FFT each, shared by the locations and the seats (``evaluate_many``'s basis)."""
+    ve, case = system.vehicle, system.case
+    names = list(ve.locations)
+    vectors = np.array(list(ve.locations.values()), dtype=float).reshape(len(names), ve.ndof)
+    method = case.evaluation.sperling_method
+    found: dict[str, dict] = {}
+    carriages = []
+    for k, prefix in enumerate(ve.car_prefixes):
+        rated = [
+            i
+            for i, name in enumerate(names)
+            if ve.roles.get(name) in COMFORT_ROLES and _car_of(system, name) == k
+        ]
+        seats = _seats(system, prefix)
+        if not rated and seats is None:
+            continue
+        reads = np.any(vectors[rated] != 0, axis=0)
+        if seats is not None:
+            reads |= np.any(seats[1] != 0, axis=1)
+        dofs = np.flatnonzero(reads)
+        span = _span(masks[k])
+        basis = comfort.Signals(_window(raw.av[:n].T, dofs, span), system.dt)
+        if rated:
+            values = comfort.evaluate_many(
+                _window(motion["acceleration"], rated, span),
+                system.dt,
+                displacement=_window(motion["displacement"], rated, span),
+                sperling_method=method,
+                basis=(basis, vectors[rated][:, dofs].T),
+            )
+            found.update(zip((names[i] for i in rated), values))
+        if seats is not None:
+            s, c = seats[0], seats[1][dofs]
+            carriage_names = (
+                comfort.carriage_indices()
+            )  # the registry says which indices go along the carriage
+            seat_values = comfort.evaluate_many(
+                (c.T @ basis.acceleration.T).T, system.dt, names=carriage_names, sperling_method=method,
+                ratings=False, basis=(basis, c),
+            )  # fmt: skip
+            profile = {name: [v[name] for v in seat_values] for name in carriage_names}
+            wz = profile["sperling"]
+            worst = int(np.argmax(wz))
+            carriages.append(
+                {
+                    "car": k + 1,
+                    "positions": [float(v) for v in s],
+                    **profile,
+                    "sperling_method": method,
+                    "worst_position": float(s[worst]),
+                    "worst_sperling": wz[worst],
+                }
+            )
+    return {name: found[name] for name in names if name in found}, carriages
+
+
+def _histories(system: System, raw: Raw, n: int, motion: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The run's named histories (docs/interfaces.md); ``motion`` from :func:`_motion`."""
+    ve = system.vehicle
     t = np.arange(n) * system.dt
-    # one DOF's history per row (the kernel records one step per row): each location reads whole
-    # rows, not a strided column per DOF
-    uv, vv, av = (np.ascontiguousarray(q[:n].T) for q in (raw.uv, raw.vv, raw.av))
-    disp = uv - system.uv_ref[:, None]
     h: dict[str, np.ndarray] = {"time": t, "position": system.ref_x0 + system.speed * t}
-    acc: dict[str, np.ndarray] = {"_dof": av}
-    # a location's motion q·c from the few DOFs it reads (most read one), not a product over all DOFs
-    quantities = {"displacement": disp, "velocity": vv, "acceleration": av}
-    for name, c in ve.locations.items():
-        for quantity, q in quantities.items():
-            h[f"{name}_{quantity}"] = _combination(q, c)
-        acc[name] = h[f"{name}_acceleration"]
+    for j, name in enumerate(ve.locations):
+        for quantity in ("displacement", "velocity", "acceleration"):
+            h[f"{name}_{quantity}"] = motion[quantity][j]
     for i, cname in enumerate(ve.contact_names):
         pre, _, num = cname.rpartition(".")
         pre = pre + "." if pre else ""
@@ -298,35 +336,17 @@ def _histories(system: System, raw: Raw, n: int) -> tuple[dict[str, np.ndarray],
         h[f"{pre}contact_state_{num}"] = raw.contact_state[:n, i].astype(float)
         h[f"{pre}rail_displacement_{num}"] = raw.rail[:n, i]
         h[f"{pre}irregularity_{num}"] = system.irregularity[:n, i]
-    for k in range(len(st.midspan_dof)):
+    return {**h, **_bridge_histories(system, raw, n)}
+
+
+def _bridge_histories(system: System, raw: Raw, n: int) -> dict[str, np.ndarray]:
+    """Each span's midspan displacement and acceleration (all that the checks read of a run's
+    histories, with the time)."""
+    h = {}
+    for k in range(len(system.structure.midspan_dof)):
         h[f"bridge_midspan_displacement_{k + 1}"] = raw.mid_u[:n, k]
         h[f"bridge_midspan_acceleration_{k + 1}"] = raw.mid_a[:n, k]
-    return h, acc
-
-
-COMFORT_ROLES = ("car_body", "passenger")
-"""The vehicle locations whose comfort is rated (``VehicleModel.roles``)."""
-
-
-def _locations(system: System, h: dict[str, np.ndarray], masks: list[np.ndarray]) -> dict[str, dict]:
-    """Every car-body and passenger location's comfort summary over its car's window (each car's
-    locations evaluated together, as the columns of one block)."""
-    ve, case = system.vehicle, system.case
-    by_car: dict[int, list[str]] = {}
-    for name in ve.locations:
-        if ve.roles.get(name) in COMFORT_ROLES:
-            k = 0 if "." not in name else ve.car_prefixes.index(name.split(".")[0] + ".")
-            by_car.setdefault(k, []).append(name)
-    found: dict[str, dict] = {}
-    for k, names in by_car.items():
-        m = masks[k]
-        acc = np.column_stack([h[f"{name}_acceleration"][m] for name in names])
-        disp = np.column_stack([h[f"{name}_displacement"][m] for name in names])
-        values = comfort.evaluate_many(
-            acc, system.dt, displacement=disp, sperling_method=case.evaluation.sperling_method
-        )
-        found.update(zip(names, values))
-    return {name: found[name] for name in ve.locations if name in found}
+    return h
 
 
 def _contact_summary(system: System, raw: Raw, t: np.ndarray) -> dict:
@@ -365,12 +385,20 @@ def _bridge_summary(system: System, raw: Raw, n: int) -> dict:
     }
 
 
-def build_result(system: System, raw: Raw, warnings: list[str], started: float) -> Result:
-    """Histories and summary of a finished integration; ``started`` is the run's ``perf_counter()`` start."""
+def build_result(
+    system: System, raw: Raw, warnings: list[str], started: float, histories: bool = True
+) -> Result:
+    """Histories and summary of a finished integration; ``started`` is the run's ``perf_counter()``
+    start. ``histories=False``: the summary only (the same), the Result's histories empty, and
+    the histories that the summary does not read never formed (velocities, contact records)."""
     case, ve, st = system.case, system.vehicle, system.structure
     n = raw.steps_done + 1
     dt = system.dt
-    h, acc = _histories(system, raw, n)
+    motion = _motion(system, raw, n, velocity=histories)
+    if histories:
+        h = _histories(system, raw, n, motion)
+    else:
+        h = {"time": np.arange(n) * dt, **_bridge_histories(system, raw, n)}
     t = h["time"]
     masks = _windows(system, n)
     window_seconds = float(masks[0].sum()) * dt  # record length N·dt: its first spectral line is 1/(N·dt)
@@ -379,8 +407,7 @@ def build_result(system: System, raw: Raw, warnings: list[str], started: float) 
         *comfort.short_record_warnings(window_seconds, case.evaluation.window),
         *_block_warnings(window_seconds, case.evaluation.window),
     ]
-    locations = _locations(system, h, masks)
-    carriages = _carriages(system, acc, masks)
+    locations, carriages = _comfort(system, raw, n, masks, motion)
     summary = {
         "status": "succeeded",
         "locations": locations,
@@ -418,4 +445,4 @@ def build_result(system: System, raw: Raw, warnings: list[str], started: float) 
     # EN 1990 A2 / EN 1991-2 checks of the run (deck acceleration, b_v, deflection, dynamic amplification)
     summary["checks"] = codes_checks(case, summary, h, dt)
     summary["cost"]["wall_seconds"] = time.perf_counter() - started
-    return Result(case=case, summary=summary, histories=h, warnings=warnings)
+    return Result(case=case, summary=summary, histories=h if histories else {}, warnings=warnings)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 import railcomfort as rc
@@ -96,3 +99,35 @@ def test_general_parameter_sweep_gives_one_curve_per_value():
     assert curves[0]["max_abs_acceleration"] != curves[1]["max_abs_acceleration"]
     with pytest.raises(CaseError, match="no such case field"):
         sweep_cases(base, [20.0], parameters={"vehicle.stiffnes": [1.0]})
+
+
+_FAULTS = """
+import resource
+import numpy as np
+from railcomfort.study.runner import _reuse_freed_memory
+
+def faults():
+    f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(20):
+        blocks = [np.ones(2**17) for _ in range(6)]  # six 1 MiB records, freed together: a run's
+        del blocks
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+
+before = faults()
+took = _reuse_freed_memory()
+faults()
+print(before, took, faults())
+"""
+
+
+@pytest.mark.skipif(
+    not sys.platform.startswith("linux"), reason="glibc's allocator (the workers' tuning is Linux's)"
+)
+def test_a_worker_keeps_freed_records_for_the_next_run():
+    # by default glibc returns a run's freed 1 MiB records to the system and the next run faults
+    # on every page again (256 a record); a study worker's allocator keeps them
+    out = subprocess.run([sys.executable, "-c", _FAULTS], capture_output=True, text=True, check=True).stdout
+    before, took, after = out.split()
+    assert took == "True"
+    assert int(before) > 20 * 6 * 200  # the default: faults on (almost) every page of every record
+    assert int(after) < 100  # tuned: the pages are reused

@@ -10,6 +10,7 @@ every placement, say) are solved once and their summary shared.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import queue
@@ -59,6 +60,53 @@ class SweepResult:
         return solver.simulate(self.case_of(index))
 
 
+MALLOC_MMAP_THRESHOLD = 32 * 2**20
+"""Blocks larger than this [bytes] are mapped on their own by the C allocator in a worker; the
+largest value glibc takes (64-bit)."""
+
+MALLOC_TRIM_THRESHOLD = 256 * 2**20
+"""Freed memory a worker's C allocator keeps for reuse before returning it to the system [bytes]."""
+
+
+def _reuse_freed_memory() -> bool:
+    """Make this (worker) process's C allocator keep freed blocks for the next run.
+
+    A run's records (a 10 400-step run: 1 MB per quantity) are blocks that glibc maps on their
+    own and unmaps when freed, or trims off the heap's top, by default; every next run then
+    touches new pages, a fault each (about 4 µs on this project's 2-core machine, 1.4 million
+    of them in the 6 480-run study's workers: 4.4 s of system time). Fixed thresholds
+    (:data:`MALLOC_MMAP_THRESHOLD`, :data:`MALLOC_TRIM_THRESHOLD`) keep the blocks in the heap
+    and the heap's freed top for reuse: 0.23 million faults. True when the C library took both
+    (glibc); elsewhere nothing changes."""
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (AttributeError, OSError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's malloc.h
+    return bool(mallopt(m_mmap_threshold, MALLOC_MMAP_THRESHOLD)) & bool(
+        mallopt(m_trim_threshold, MALLOC_TRIM_THRESHOLD)
+    )
+
+
+def _one_blas_thread() -> None:
+    """Let the linear algebra library (OpenBLAS, MKL) use one thread in this (worker) process.
+
+    A study runs one worker process per core; a run's results take a few small matrix products
+    (its locations' motion from the DOF records, 12 × 13 by the steps), for which OpenBLAS wakes
+    a thread per core, and the workers' threads then fight for the cores: the 216-run study's
+    post-processing took 2.5–3.1 s of CPU against 1.7 s with one thread each."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _worker_process() -> None:
+    """Set up a process that runs a study's chunks: freed records kept for reuse, one BLAS thread."""
+    _reuse_freed_memory()
+    _one_blas_thread()
+
+
 _RUN_ENDED: Any = None
 """In a local worker process: the queue that takes ``(chunk, run)`` as each run of a chunk ends
 (set by :func:`_start_worker`), so that a study's progress moves run by run, not chunk by chunk."""
@@ -67,10 +115,13 @@ _RUN_ENDED: Any = None
 def _start_worker(ended: Any) -> None:
     global _RUN_ENDED
     _RUN_ENDED = ended
+    _worker_process()
 
 
 def _solve_chunk(case_jsons: list[str], chunk: int | None = None) -> list[dict]:
     """A chunk's summaries, in a worker process or a remote task (no histories come back)."""
+    if chunk is None:  # a remote task: its worker process is the executor's (a Dask worker's, say)
+        _worker_process()
     ended = _RUN_ENDED
     on_result = None if chunk is None or ended is None else (lambda i, _res: ended.put((chunk, i)))
     return [r.summary for r in _simulate_chunk(case_jsons, on_result)]

@@ -39,8 +39,11 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
 
+    started = time.perf_counter()
     import railcomfort as rc
+    import railcomfort.study  # noqa: F401 - the solver and the study's modules, before the clock starts
 
+    imported = time.perf_counter() - started
     case = rc.presets.get("paper-example")
     done = {"n": 0, "last": 0.0}
     t0 = time.perf_counter()
@@ -85,6 +88,7 @@ def main() -> None:
         f"placements x {args.samples} samples; {len(costs)} solved, depth 0 once for all placements)"
     )
     print(f"workers                   {args.workers} (os.cpu_count() = {os.cpu_count()})")
+    print(f"import of railcomfort     {imported:7.2f} s  (before the clock starts, as in a session)")
     print(
         f"total wall                {wall:7.2f} s  ({n / wall:.1f} runs/s, {len(costs) / wall:.1f} solves/s)"
     )
@@ -102,6 +106,11 @@ def main() -> None:
     print(
         f"peak memory               {_peak_rss_mib(resource.RUSAGE_SELF):7.0f} MiB this process, "
         f"{_peak_rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB the largest worker"
+    )
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    print(
+        f"worker CPU                {children.ru_utime:7.2f} s user, {children.ru_stime:.2f} s system, "
+        f"{children.ru_minflt:,} page faults (minor)"
     )
     worst = res.table["worst_location"]
     print(

@@ -381,3 +381,30 @@ def test_results_without_histories_keep_the_summary():
     assert all(len(r.histories) > 50 for r in full)
     for a, b in zip(light, full):
         _assert_same_summary(a.summary, b.summary)
+
+
+def test_summary_only_runs_keep_the_records_their_summary_reads_and_the_same_bits():
+    # a batch's summary-only run copies no velocities nor rail displacements out of the kernel;
+    # the records it keeps are those of the full run, bit for bit
+    from railcomfort.solver.newmark import RECORDS, SUMMARY_RECORDS, Lockstep
+
+    base = rc.presets.get("paper-example").updated({"simulation.speed": 80.0})
+    systems = [build_system(base.updated({"irregularity.seed": s})) for s in (1, 2, 3, 4)]
+    raws = {}
+    for histories in (True, False):
+        batch = Lockstep(systems[0], 4)
+        for slot, system in enumerate(systems):
+            batch.load(slot, slot, system, histories=histories)
+        ended = []
+        while batch.busy:
+            ended += batch.advance()
+        raws[histories] = {run.index: raw for run, raw in ended}
+    fields = {"p": "contact_force", "state": "contact_state"}  # a record's name in Raw
+    assert set(RECORDS) - set(SUMMARY_RECORDS) == {"vv", "rail"}
+    for i in range(4):
+        full, light = raws[True][i], raws[False][i]
+        assert light.vv is None and light.rail is None and full.vv is not None and full.rail is not None
+        for name in SUMMARY_RECORDS:
+            field = fields.get(name, name)
+            np.testing.assert_array_equal(getattr(light, field), getattr(full, field), err_msg=name)
+        assert full.steps_done == light.steps_done == systems[i].nsteps

@@ -256,7 +256,7 @@ def simulate_many(
                 if not waiting:
                     break
                 i = waiting.pop()
-                batch.load(slot, i, built[i][0], ctrls[i])
+                batch.load(slot, i, built[i][0], ctrls[i], histories=histories)
             for run, raw in batch.advance():
                 system, warnings, build_seconds = built.pop(run.index)
                 started = time.perf_counter() - build_seconds - run.kernel_seconds

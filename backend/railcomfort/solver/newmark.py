@@ -105,11 +105,11 @@ class Raw:
     status: int
     steps_done: int
     uv: np.ndarray
-    vv: np.ndarray
+    vv: np.ndarray | None  # None: a summary-only run of a batch (``Lockstep.load(..., histories=False)``)
     av: np.ndarray
     contact_force: np.ndarray
     contact_state: np.ndarray
-    rail: np.ndarray
+    rail: np.ndarray | None  # as vv
     mid_u: np.ndarray
     mid_a: np.ndarray
     contact_iterations: int
@@ -239,20 +239,30 @@ def batch_key(system: System) -> tuple:
 
 @dataclass
 class _Run:
-    """A run in a slot: its system, its full-length histories and its costs."""
+    """A run in a slot: its system, its full-length histories (those it keeps) and its costs."""
 
     index: int
     system: System
     control: SolveControl | None
     uv: np.ndarray
-    vv: np.ndarray
+    vv: np.ndarray | None
     av: np.ndarray
     p: np.ndarray
     state: np.ndarray
-    rail: np.ndarray
+    rail: np.ndarray | None
     mid_u: np.ndarray
     mid_a: np.ndarray
     kernel_seconds: float = 0.0
+    kept: tuple[str, ...] = ()
+    """The records copied out of the kernel's buffers after each call."""
+
+
+RECORDS = ("uv", "vv", "av", "p", "state", "rail", "mid_u", "mid_a")
+"""The kernel's records of a run (``kernels.Outputs``), each a full-length history of the run."""
+
+SUMMARY_RECORDS = ("uv", "av", "p", "state", "mid_u", "mid_a")
+"""The records a run's summary reads (``result.build_result(..., histories=False)``): not the
+velocities nor the rail's displacement under the wheels."""
 
 
 class Lockstep:
@@ -337,8 +347,16 @@ class Lockstep:
         )  # fmt: skip
         self.runs: list[_Run | None] = [None] * k
 
-    def load(self, slot: int, index: int, system: System, control: SolveControl | None = None) -> None:
-        """Put a run into a free slot, at its start state."""
+    def load(
+        self,
+        slot: int,
+        index: int,
+        system: System,
+        control: SolveControl | None = None,
+        histories: bool = True,
+    ) -> None:
+        """Put a run into a free slot, at its start state; ``histories=False``: keep only the
+        records its summary reads (:data:`SUMMARY_RECORDS`), the others stay None in its Raw."""
         if batch_key(system) != self.key:
             raise ValueError("the system does not fit this batch (batch_key differs)")
         ve, st = system.vehicle, system.structure
@@ -366,15 +384,20 @@ class Lockstep:
             np.asarray(system.p0, float), np.ascontiguousarray(system.irregularity[0], dtype=float), slot, rail0,
         )  # fmt: skip
         nmid = len(st.midspan_dof)
-        run = _Run(
-            index=index, system=system, control=control,
-            uv=np.zeros((n1, nv)), vv=np.zeros((n1, nv)), av=np.zeros((n1, nv)), p=np.zeros((n1, nc)),
-            state=np.zeros((n1, nc), dtype=np.int8), rail=np.zeros((n1, nc)),
-            mid_u=np.zeros((n1, nmid)), mid_a=np.zeros((n1, nmid)),
-        )  # fmt: skip
-        run.uv[0], run.vv[0], run.av[0] = uv0, vv0, av0
-        run.p[0], run.state[0], run.rail[0] = system.p0, 1, rail0
-        run.mid_u[0] = system.us0[st.midspan_dof]
+        kept = RECORDS if histories or self.direct else SUMMARY_RECORDS
+        # every row up to the steps done is written (row 0 here, the others by the kernel or
+        # copied from its buffers); the rows past them, of a run that failed, are never read
+        shapes = {"uv": (nv, float), "vv": (nv, float), "av": (nv, float), "p": (nc, float), "state": (nc, np.int8),
+                  "rail": (nc, float), "mid_u": (nmid, float), "mid_a": (nmid, float)}  # fmt: skip
+        arrays = {
+            name: np.empty((n1, width), dtype=dtype) if name in kept else None
+            for name, (width, dtype) in shapes.items()
+        }
+        run = _Run(index=index, system=system, control=control, kept=kept, **arrays)
+        first = {"uv": uv0, "vv": vv0, "av": av0, "p": system.p0, "state": 1, "rail": rail0,
+                 "mid_u": system.us0[st.midspan_dof], "mid_a": 0.0}  # fmt: skip
+        for name in kept:
+            arrays[name][0] = first[name]
         self.runs[slot] = run
         if self.direct:
             self.out = kernels.Outputs(
@@ -417,7 +440,7 @@ class Lockstep:
             a, b = int(ctl.row0[s]), int(ctl.step[s])
             m = b - a
             if m > 0:
-                for name in ("uv", "vv", "av", "p", "state", "rail", "mid_u", "mid_a"):
+                for name in run.kept:
                     getattr(run, name)[a + 1 : b + 1] = getattr(self.out, name)[s, 1 : m + 1]
             if run.control is not None:
                 run.control.array[0] = ctl.flags[s, 0]

@@ -287,8 +287,10 @@ def main() -> None:
     rc.sweep(case, **study)
     wall = time.perf_counter() - t
     own, child = peak_rss_mb()
-    print(f"seed study, 216 runs, 2 workers: {wall:.1f} s wall (target ≤ 3 s); peak memory {own:.0f} MB here, "
-          f"{child:.0f} MB largest worker")  # fmt: skip
+    # in a session: this process has loaded the kernels and built the structure, which the
+    # workers inherit (benchmarks/seed_study.py measures the study from a fresh process)
+    print(f"seed study, 216 runs, 2 workers, in this session: {wall:.2f} s wall (target ≤ 3 s); peak memory "
+          f"{own:.0f} MB here, {child:.0f} MB largest worker")  # fmt: skip
     from railcomfort.study import sweep
 
     if "samples" not in inspect.signature(sweep).parameters:
@@ -300,7 +302,7 @@ def main() -> None:
     rc.sweep(case, **study, samples=args.samples)
     wall = time.perf_counter() - t
     own, child = peak_rss_mb()
-    print(f"seed study, samples={args.samples} ({216 * args.samples} runs), 2 workers: {wall:.1f} s wall "
+    print(f"seed study, samples={args.samples} ({216 * args.samples} runs), 2 workers, in this session: {wall:.1f} s wall "
           f"(target ≤ 60 s); peak memory {own:.0f} MB here, {child:.0f} MB largest worker")  # fmt: skip
 
 

@@ -144,8 +144,8 @@ class _Builder:
         keep = dofs >= 0
         if not keep.all():
             dofs, mat = dofs[keep], mat[np.ix_(keep, keep)]
-        r, c = np.meshgrid(dofs, dofs, indexing="ij")
-        self.rows[which].append((r.ravel(), c.ravel(), mat.ravel()))
+        n = dofs.size  # entry (i, j) of mat at (dofs[i], dofs[j]), row by row (a meshgrid, raveled)
+        self.rows[which].append((np.repeat(dofs, n), np.tile(dofs, n), mat.ravel()))
 
     def spring(self, a_dofs: np.ndarray, a_vals: np.ndarray, k: float, c: float) -> None:
         """A spring–damper whose elongation is Σ a_vals·q[a_dofs] (−1 entries are rigid ground)."""

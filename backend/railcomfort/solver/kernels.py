@@ -1032,10 +1032,35 @@ def _correct_one(coef, con, st, cache, mid, f, x1, x2, amid):
 
 
 @njit(**_KERNEL, fastmath=_FAST)
+def _groups_response(st, ngroups, r0, r1):
+    """f += Σ_a p_a·K̂⁻¹N_a for a block of several groups (columns r0 to r1 − 1), in place: group by
+    group over its own range of columns, four contacts per pass over the rows, the pass's forces
+    and the range taken once, not per row (each column gets the operations of the one-group update
+    of ``_correct_lanes`` in its order: per row, the contacts' passes in order). Against forming
+    each group's range in the row's pass: 30 runs in 30 groups 7.5–9.1 against 13.2–13.4 µs per
+    run-step; a 72-speed sweep (one run a speed) 1.7–1.9 against 2.6–3.1 s of time-loop CPU."""
+    f, pt, comb, seg = st.f, st.pt, st.comb, st.seg
+    n = f.shape[0]
+    for g in range(ngroups):
+        # unsigned bounds: no negative-index handling, so that the loop vectorises
+        lo = np.uint64(max(seg[g], r0))
+        hi = np.uint64(max(min(seg[g + 1], r1), max(seg[g], r0)))
+        for c in range(0, pt.shape[0], 4):
+            p0, p1, p2, p3 = pt[c], pt[c + 1], pt[c + 2], pt[c + 3]
+            c0, c1, c2, c3 = comb[g, c], comb[g, c + 1], comb[g, c + 2], comb[g, c + 3]
+            for i in range(n):
+                h0, h1, h2, h3 = c0[i], c1[i], c2[i], c3[i]
+                fi = f[i]
+                for r in range(lo, hi):
+                    fi[r] = fi[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
+
+
+@njit(**_KERNEL, fastmath=_FAST)
 def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
     """u = A + Σ_a p_a·K̂⁻¹N_a (the response to the contact loads: each group's combined columns
     weighted by its runs' forces, a rank-ns update across the runs, four contacts per pass; ``pt``
-    and ``comb`` are zero-padded to a multiple of four), left in f, then the Newmark update as the
+    and ``comb`` are zero-padded to a multiple of four; one group: in the row's pass with fixed
+    trip counts, several: before it, ``_groups_response``), left in f, then the Newmark update as the
     next step's x1, x2 (a = a0·u − x1 and v = a1·u − x2 of the step's x1, x2: no velocity or
     acceleration is stored), the midspan accelerations into ``amid``; for the ``lanes`` columns
     from r0 (a compile-time constant). The row's u is formed in ``_lanes`` scratch; the Newmark
@@ -1049,8 +1074,10 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = st.f.shape[0]
     r1 = r0 + lanes
-    pt, comb, seg = st.pt, st.comb, st.seg
+    pt, comb = st.pt, st.comb
     t, w1, w2 = _lanes(lanes), _lanes(half), _lanes(half)
+    if ngroups > 1:
+        _groups_response(st, ngroups, r0, r1)
     for i in range(n):
         fi, x1i, x2i = st.f[i, r0:r1], st.x1[i, r0:r1], st.x2[i, r0:r1]
         for r in range(lanes):
@@ -1062,16 +1089,6 @@ def _correct_lanes(coef, midx, st, ngroups, r0, lanes, half):
                 h0, h1, h2, h3 = comb[0, c, i], comb[0, c + 1, i], comb[0, c + 2, i], comb[0, c + 3, i]
                 p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
                 for r in range(lanes):
-                    t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
-        # several groups: each group's slots are a variable range, so t stays in memory (a loop
-        # of no trips for one group compiles to a batch 2-3 % faster than an else branch)
-        for g in range(ngroups if ngroups > 1 else 0):
-            # unsigned bounds: no negative-index handling, so that the loop vectorises
-            lo, hi = np.uint64(max(seg[g], r0) - r0), np.uint64(max(min(seg[g + 1], r1) - r0, 0))
-            for c in range(0, pt.shape[0], 4):
-                h0, h1, h2, h3 = comb[g, c, i], comb[g, c + 1, i], comb[g, c + 2, i], comb[g, c + 3, i]
-                p0, p1, p2, p3 = pt[c, r0:r1], pt[c + 1, r0:r1], pt[c + 2, r0:r1], pt[c + 3, r0:r1]
-                for r in range(lo, hi):
                     t[r] = t[r] + p0[r] * h0 + p1[r] * h1 + p2[r] * h2 + p3[r] * h3
         m = midx[i]
         if m >= 0:  # the acceleration of a midspan row, as the update below forms it

@@ -235,13 +235,19 @@ def _window(records: np.ndarray, which, span: slice | np.ndarray) -> np.ndarray:
     return rows.T
 
 
+def _location_vectors(system: System) -> np.ndarray:
+    """The vehicle's locations' vectors c (motion cᵀq), one row per location in the order of
+    ``vehicle.locations``."""
+    ve = system.vehicle
+    return np.array(list(ve.locations.values()), dtype=float).reshape(len(ve.locations), ve.ndof)
+
+
 def _motion(system: System, raw: Raw, n: int, velocity: bool = True) -> dict[str, np.ndarray]:
     """Every location's displacement (from its static position), velocity (when asked for) and
     acceleration, one row per location in the order of ``vehicle.locations``: the locations'
     vectors times the DOF records, one product per quantity (the kernel records one step per row;
     a one-DOF location's row is that DOF's record, bit for bit)."""
-    ve = system.vehicle
-    c = np.array(list(ve.locations.values()), dtype=float).reshape(len(ve.locations), ve.ndof)
+    c = _location_vectors(system)
     records = {"displacement": raw.uv[:n] - system.uv_ref, "acceleration": raw.av[:n]}
     if velocity:
         records["velocity"] = raw.vv[:n]
@@ -268,7 +274,7 @@ def _comfort(
     records, one FFT each, shared by the locations and the seats (``evaluate_many``'s basis)."""
     ve, case = system.vehicle, system.case
     names = list(ve.locations)
-    vectors = np.array(list(ve.locations.values()), dtype=float).reshape(len(names), ve.ndof)
+    vectors = _location_vectors(system)
     method = case.evaluation.sperling_method
     found: dict[str, dict] = {}
     carriages = []
@@ -298,9 +304,8 @@ def _comfort(
             found.update(zip((names[i] for i in rated), values))
         if seats is not None:
             s, c = seats[0], seats[1][dofs]
-            carriage_names = (
-                comfort.carriage_indices()
-            )  # the registry says which indices go along the carriage
+            # the registry says which indices go along the carriage
+            carriage_names = comfort.carriage_indices()
             seat_values = comfort.evaluate_many(
                 (c.T @ basis.acceleration.T).T, system.dt, names=carriage_names, sperling_method=method,
                 ratings=False, basis=(basis, c),

@@ -76,7 +76,7 @@ def _reuse_freed_memory() -> bool:
     touches new pages, a fault each (about 4 µs on this project's 2-core machine, 1.4 million
     of them in the 6 480-run study's workers: 4.4 s of system time). Fixed thresholds
     (:data:`MALLOC_MMAP_THRESHOLD`, :data:`MALLOC_TRIM_THRESHOLD`) keep the blocks in the heap
-    and the heap's freed top for reuse: 0.23 million faults. True when the C library took both
+    and the heap's freed top for reuse: 0.20–0.25 million faults. True when the C library took both
     (glibc); elsewhere nothing changes."""
     try:
         libc = ctypes.CDLL(None)
@@ -169,7 +169,9 @@ def sweep(
     ``concurrent.futures.Executor`` — on a Dask cluster,
     ``distributed.Client(address).get_executor()`` (a chunk of runs is one task; only the
     summaries come back); the chunks are then made for its workers (a Dask client's threads, a
-    pool's workers) unless ``workers`` says how many.
+    pool's workers) unless ``workers`` says how many. A process that solves chunks (a local
+    worker, the executor's worker process) is set to one BLAS thread and to keep freed memory
+    for its next runs (``_worker_process``).
     """
     if not isinstance(case, Case):
         case = Case.model_validate(case)

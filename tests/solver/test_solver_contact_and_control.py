@@ -226,7 +226,8 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
     system = build_system(case)
     raw = integrate(system)
     n = raw.steps_done + 1
-    h = _histories(system, raw, n, _motion(system, raw, n))
+    motion = _motion(system, raw, n)
+    h = _histories(system, raw, n, motion)
     disp = raw.uv[:n] - system.uv_ref[None, :]
     two_dof = 0
     for name, c in system.vehicle.locations.items():
@@ -237,6 +238,8 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
                 np.testing.assert_array_equal(got, want, err_msg=f"{name}_{quantity}")
             else:
                 np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.max(np.abs(want)), err_msg=name)
+        # the history is the very record the comfort part reads (a row of the motion), not a copy
+        assert np.shares_memory(h[f"{name}_acceleration"], motion["acceleration"])
     assert two_dof >= 4  # the front and rear ends of both car bodies
 
 

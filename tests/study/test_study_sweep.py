@@ -131,3 +131,34 @@ def test_a_worker_keeps_freed_records_for_the_next_run():
     assert took == "True"
     assert int(before) > 20 * 6 * 200  # the default: faults on (almost) every page of every record
     assert int(after) < 100  # tuned: the pages are reused
+
+
+def test_the_workers_fork_with_the_heap_frozen_and_the_parent_gets_it_back():
+    # a worker's collections must not walk (and so copy) every object it inherits: the study
+    # forks its workers with this process's objects in the permanent generation, then unfreezes
+    import gc
+    import os
+
+    from railcomfort.study import runner
+
+    seen: list[int] = []
+    watching = {"on": True}
+    os.register_at_fork(before=lambda: seen.append(gc.get_freeze_count()) if watching["on"] else None)
+    try:
+        base = rc.presets.get("sprung-mass-benchmark")
+        assert gc.get_freeze_count() == 0
+        sweep(base, speeds=[20.0, 25.0, 30.0, 35.0], workers=2)
+    finally:
+        watching["on"] = False
+    assert len(seen) == 2  # one fork per worker
+    assert all(count > 10_000 for count in seen)  # the modules' objects, at least
+    assert gc.get_freeze_count() == 0 and gc.isenabled()
+
+    # a caller's own frozen objects stay frozen
+    gc.freeze()
+    try:
+        with runner._frozen_heap():
+            pass
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()

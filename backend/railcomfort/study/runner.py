@@ -11,11 +11,13 @@ every placement, say) are solved once and their summary shared.
 from __future__ import annotations
 
 import ctypes
+import gc
 import multiprocessing
 import os
 import queue
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, as_completed, wait
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -105,6 +107,26 @@ def _worker_process() -> None:
     """Set up a process that runs a study's chunks: freed records kept for reuse, one BLAS thread."""
     _reuse_freed_memory()
     _one_blas_thread()
+
+
+@contextmanager
+def _frozen_heap() -> Iterator[None]:
+    """Fork the study's workers inside this: the objects this process holds then sit in the
+    collector's permanent generation in the workers (``gc.freeze``), which no collection there
+    walks. A worker's first collections would otherwise walk every object it inherited (the
+    parent's modules, numba's and pydantic's tables: 0.1 million objects and more), writing
+    each object's header and so copying every page that holds one: 0.12–0.15 s per worker
+    before its first run in the 216-run seed study (``benchmarks/seed_study.py``). This
+    process's objects are unfrozen again on the way out, unless it had frozen some itself
+    (they then all stay frozen: ``gc`` cannot unfreeze a part). Workers started otherwise
+    (spawn, forkserver) copy nothing and are not affected."""
+    own = gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        yield
+    finally:
+        if own:
+            gc.unfreeze()
 
 
 _RUN_ENDED: Any = None
@@ -239,9 +261,10 @@ def sweep(
         with ProcessPoolExecutor(
             max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)
         ) as pool:
-            futs: dict[Future, int] = {
-                pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))
-            }
+            with _frozen_heap():  # a fork-started pool forks all its workers at the first submit
+                futs: dict[Future, int] = {
+                    pool.submit(_solve_chunk, cases_of(c), c): c for c in range(len(chunks))
+                }
             pending = set(futs)
 
             def take(wait_s: float) -> bool:

@@ -119,6 +119,8 @@ def _location(a: np.ndarray) -> dict[str, float | int | None]:
     n = int(a.size)
     if n == 0:
         return {"n": 0, "mean": None, "std": None, "ci_low": None, "ci_high": None}
+    if n == 1:  # a one-sample table (216 points: 3 900 of these): the value itself, exactly numpy's mean
+        return {"n": 1, "mean": float(a[0]), "std": 0.0, "ci_low": None, "ci_high": None}
     lo, hi = _t_interval(a)
     return {"n": n, "mean": float(np.mean(a)), "std": float(np.std(a, ddof=1)) if n > 1 else 0.0,
             "ci_low": lo, "ci_high": hi}  # fmt: skip
@@ -134,7 +136,7 @@ def describe(values: Sequence[float]) -> dict[str, float | int | None]:
     if a.size == 0:
         return {"n": 0, **dict.fromkeys(STATISTICS)}
     loc = _location(a)  # in the given order: the same sums as numpy's mean and std of the values
-    a = np.sort(a)
+    a = np.sort(a) if a.size > 1 else a
     plo, phi = _ranks_interval(a, 0.95)
     return {
         "n": loc["n"],

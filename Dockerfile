@@ -32,7 +32,7 @@ RUN python /opt/railcomfort/pyproject_requirements.py pyproject.toml --extras po
 # The package itself, without touching the dependency layer. The front end stays in /app/frontend
 # (RAILCOMFORT_FRONTEND_DIR): a regular install puts the package in site-packages, away from it.
 COPY scripts/deploy/healthcheck.py /opt/railcomfort/
-COPY README.md ./
+COPY README.md LICENSE ./
 COPY backend/ backend/
 COPY frontend/ frontend/
 RUN pip install --no-cache-dir --no-deps --no-build-isolation . \

@@ -167,7 +167,7 @@ def test_the_package_builds_as_the_image_builds_it(tmp_path):
     """The image installs a wheel built from what it COPYs: every file of the package must be in it."""
     context = tmp_path / "context"
     context.mkdir()
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
         assert (ROOT / name).exists(), f"the Dockerfile copies {name}"
         shutil.copy(ROOT / name, context / name)
     shutil.copytree(
@@ -187,6 +187,7 @@ def test_the_package_builds_as_the_image_builds_it(tmp_path):
     expected = {p.relative_to(source).as_posix() for p in (source / "railcomfort").rglob("*") if p.is_file()}
     missing = sorted(expected - packaged)
     assert not missing, f"not in the wheel (add them to [tool.setuptools.package-data]): {missing}"
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in packaged)  # license = "MIT", its text
 
 
 def _build_requirements_met() -> bool:

@@ -60,15 +60,6 @@ def _t_quantile(dof: int) -> float:
     return float(_special.stdtrit(dof, 0.5 + CONFIDENCE / 2))
 
 
-def _t_interval(a: np.ndarray) -> tuple[float | None, float | None]:
-    n = a.size
-    if n < 2:
-        return None, None
-    half = _t_quantile(n - 1) * float(np.std(a, ddof=1)) / math.sqrt(n)
-    m = float(np.mean(a))
-    return m - half, m + half
-
-
 @cache
 def _quantile_ranks(n: int, q: float) -> tuple[int | None, int | None]:
     """0-based indices into the sorted n values of the interval ends of the q-quantile (or None).
@@ -121,9 +112,10 @@ def _location(a: np.ndarray) -> dict[str, float | int | None]:
         return {"n": 0, "mean": None, "std": None, "ci_low": None, "ci_high": None}
     if n == 1:  # a one-sample table (216 points: 3 900 of these): the value itself, exactly numpy's mean
         return {"n": 1, "mean": float(a[0]), "std": 0.0, "ci_low": None, "ci_high": None}
-    lo, hi = _t_interval(a)
-    return {"n": n, "mean": float(np.mean(a)), "std": float(np.std(a, ddof=1)) if n > 1 else 0.0,
-            "ci_low": lo, "ci_high": hi}  # fmt: skip
+    # each reduction once (a 30-sample table of the seed study takes 6 800 of them)
+    mean, std = float(np.mean(a)), float(np.std(a, ddof=1))
+    half = _t_quantile(n - 1) * std / math.sqrt(n)  # the t interval of the mean
+    return {"n": n, "mean": mean, "std": std, "ci_low": mean - half, "ci_high": mean + half}
 
 
 def describe(values: Sequence[float]) -> dict[str, float | int | None]:

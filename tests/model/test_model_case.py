@@ -132,3 +132,28 @@ def test_one_override_merger_takes_dotted_and_nested_keys():
         merge_overrides({}, {".".join(["a"] * 1000): 1})
     # lenient (service and CLI): new keys go in and the schema judges them
     assert merge_overrides({}, {"vehicle.colour": "red"}) == {"vehicle": {"colour": "red"}}
+
+
+def test_the_solve_key_is_equal_exactly_when_the_run_is():
+    base = rc.presets.get("paper-example")
+
+    def key(**fields):
+        return base.updated(fields).solve_key()
+
+    flat = "irregularity.abruptness.depth"
+    where = "irregularity.abruptness.placement"
+    # depth 0: the defect's placement cannot change the run
+    assert key(**{flat: 0.0, where: "peak"}) == key(**{flat: 0.0, where: "valley"}) == key(**{flat: 0.0})
+    # a defect: its placement, depth, the speed, the seed all can
+    keys = {
+        key(**{flat: 0.0007, where: "peak"}),
+        key(**{flat: 0.0007, where: "valley"}),
+        key(**{flat: 0.0012, where: "peak"}),
+        key(**{flat: 0.0, "simulation.speed": 30.0}),
+        key(**{flat: 0.0, "irregularity.seed": 2}),
+        key(**{flat: 0.0}),
+    }
+    assert len(keys) == 6
+    # the key holds the whole case: the case it stands for validates back from it
+    again = rc.Case.model_validate_json(key(**{flat: 0.0007, where: "valley"}))
+    assert again == base.updated({flat: 0.0007, where: "valley"})

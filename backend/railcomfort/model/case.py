@@ -12,7 +12,6 @@ per wheelset (both wheels).
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from typing import Annotated, Any, Literal
@@ -653,11 +652,13 @@ class Case(_Section):
         Two cases with the same key give the same run: with a zero abruptness depth the
         defect's placement, position and length do not matter. A study solves such points once.
         """
-        data = self.model_dump(mode="json")
-        ab = data["irregularity"]["abruptness"]
-        if ab["depth"] == 0.0:
-            data["irregularity"]["abruptness"] = Abruptness().model_dump(mode="json")
-        return json.dumps(data, sort_keys=True)
+        case = self
+        if self.irregularity.abruptness.depth == 0.0:  # the default defect, whose depth is 0 too
+            irregularity = self.irregularity.model_copy(update={"abruptness": Abruptness()})
+            case = self.model_copy(update={"irregularity": irregularity})
+        # the schema's serialiser (fields in the model's order): 12 µs, against 60 µs for a dict
+        # dump sorted by json (a 6 480-run study takes one key per run before its workers start)
+        return case.model_dump_json()
 
     def updated(self, updates: dict[str, Any]) -> Case:
         """A validated copy with fields set: ``case.updated({"simulation.speed": 30})``.

@@ -162,3 +162,76 @@ def test_the_workers_fork_with_the_heap_frozen_and_the_parent_gets_it_back():
         assert gc.get_freeze_count() > 0
     finally:
         gc.unfreeze()
+
+
+_LENT = """
+import json, resource, threading
+import numpy as np
+from threadpoolctl import threadpool_info, threadpool_limits
+import railcomfort as rc
+from railcomfort.study import runner
+
+def blas_threads():
+    return sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"})
+
+def faults():
+    f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(20):
+        blocks = [np.ones(2**17) for _ in range(6)]
+        del blocks
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+
+threadpool_limits(limits=2)  # the executor's process: two BLAS threads, glibc's allocator as its environment sets
+before = blas_threads()
+seen = {}
+simulate_chunk = runner._simulate_chunk
+
+def watched(case_jsons, on_result):
+    seen.setdefault("blas", blas_threads())
+    faults()  # the heap grows to hold the records once
+    seen.setdefault("faults", faults())
+    return simulate_chunk(case_jsons, on_result)
+
+runner._simulate_chunk = watched
+case = rc.presets.get("sprung-mass-benchmark").model_dump_json()
+summaries = runner._solve_chunk([case, case])  # a remote task: no chunk number
+
+# two chunks overlapping in two threads: set up by the first (in another thread), put back by
+# the last (this one)
+inside = threading.Event()
+release = threading.Event()
+def first_chunk():
+    with runner._lent_process():
+        inside.set()
+        release.wait()
+t = threading.Thread(target=first_chunk)
+t.start()
+inside.wait()
+with runner._lent_process():
+    release.set()
+    t.join()
+    still = blas_threads()
+print(json.dumps({"before": before, "during": seen["blas"], "faults_during": seen["faults"],
+                  "after": blas_threads(), "faults_after": faults(), "overlap": still,
+                  "restored": blas_threads(), "runs": len(summaries)}))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
+def test_a_remote_chunk_leaves_the_executors_process_as_it_found_it():
+    # a chunk on a caller's executor (a Dask worker) runs with one BLAS thread and freed records
+    # kept, then gives the process back: its BLAS threads, and the allocator's thresholds of its
+    # environment (a Dask nanny sets MALLOC_TRIM_THRESHOLD_ to 64 KiB) with the memory returned
+    import json
+    import os
+
+    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"}
+    out = subprocess.run(
+        [sys.executable, "-c", _LENT], capture_output=True, text=True, check=True, env=env, timeout=600
+    ).stdout
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["runs"] == 2
+    assert got["before"] == [2] and got["during"] == [1] and got["after"] == [2]
+    assert got["faults_during"] < 100  # freed 1 MiB records reused while the chunk runs
+    assert got["faults_after"] > 20 * 6 * 200  # afterwards returned to the system again, page by page
+    assert got["overlap"] == [1] and got["restored"] == [2]  # the last of overlapping chunks restores

@@ -15,6 +15,7 @@ import gc
 import multiprocessing
 import os
 import queue
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, as_completed, wait
 from contextlib import contextmanager
@@ -70,6 +71,21 @@ MALLOC_TRIM_THRESHOLD = 256 * 2**20
 """Freed memory a worker's C allocator keeps for reuse before returning it to the system [bytes]."""
 
 
+GLIBC_THRESHOLD = 128 * 2**10
+"""glibc's default of both thresholds [bytes], which a remote chunk puts back where the process's
+environment (``MALLOC_TRIM_THRESHOLD_``, ``MALLOC_MMAP_THRESHOLD_``) sets none."""
+
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's malloc.h
+
+
+def _mallopt() -> Callable[[int, int], int] | None:
+    """glibc's ``mallopt``, or None for another C library."""
+    try:
+        return ctypes.CDLL(None).mallopt
+    except (AttributeError, OSError):
+        return None
+
+
 def _reuse_freed_memory() -> bool:
     """Make this (worker) process's C allocator keep freed blocks for the next run.
 
@@ -80,15 +96,35 @@ def _reuse_freed_memory() -> bool:
     (:data:`MALLOC_MMAP_THRESHOLD`, :data:`MALLOC_TRIM_THRESHOLD`) keep the blocks in the heap
     and the heap's freed top for reuse: 0.20–0.25 million faults. True when the C library took both
     (glibc); elsewhere nothing changes."""
-    try:
-        libc = ctypes.CDLL(None)
-        mallopt = libc.mallopt
-    except (AttributeError, OSError):
+    mallopt = _mallopt()
+    if mallopt is None:
         return False
-    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's malloc.h
-    return bool(mallopt(m_mmap_threshold, MALLOC_MMAP_THRESHOLD)) & bool(
-        mallopt(m_trim_threshold, MALLOC_TRIM_THRESHOLD)
+    return bool(mallopt(_M_MMAP_THRESHOLD, MALLOC_MMAP_THRESHOLD)) & bool(
+        mallopt(_M_TRIM_THRESHOLD, MALLOC_TRIM_THRESHOLD)
     )
+
+
+def _environment_threshold(name: str) -> int:
+    """The threshold the process's environment gives glibc (``MALLOC_TRIM_THRESHOLD_`` says a Dask
+    nanny's worker, 64 KiB), else glibc's default [bytes]."""
+    try:
+        return max(0, int(os.environ[name]))
+    except (KeyError, ValueError):
+        return GLIBC_THRESHOLD
+
+
+def _give_back_freed_memory() -> None:
+    """Undo :func:`_reuse_freed_memory`: the thresholds the environment sets (or glibc's default;
+    glibc's own adjustment of the mapping threshold stays off once a value is set) and the freed
+    memory returned to the system (``malloc_trim``)."""
+    mallopt = _mallopt()
+    if mallopt is None:
+        return
+    mallopt(_M_TRIM_THRESHOLD, _environment_threshold("MALLOC_TRIM_THRESHOLD_"))
+    mallopt(_M_MMAP_THRESHOLD, _environment_threshold("MALLOC_MMAP_THRESHOLD_"))
+    trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
+    if trim is not None:
+        trim(0)
 
 
 def _one_blas_thread() -> None:
@@ -107,6 +143,53 @@ def _worker_process() -> None:
     """Set up a process that runs a study's chunks: freed records kept for reuse, one BLAS thread."""
     _reuse_freed_memory()
     _one_blas_thread()
+
+
+_LENT_LOCK = threading.Lock()
+_LENT: dict[str, Any] = {"chunks": 0, "limits": None, "tuned": False}
+"""The remote chunks running in this process, and what the first of them changed."""
+
+
+@contextmanager
+def _lent_process() -> Iterator[None]:
+    """Run a remote chunk in a process that is the executor's (a Dask worker, say), set up as a
+    study's own worker is (one BLAS thread, freed records kept for reuse) while any chunk runs,
+    and left as it was found when the last one ends: the BLAS threads it had, the allocator's
+    thresholds of its environment (a Dask nanny sets ``MALLOC_TRIM_THRESHOLD_`` to keep a worker's
+    unmanaged memory low) and the freed memory returned. Chunks that overlap in the threads of
+    one process share the setting up."""
+    from threadpoolctl import threadpool_limits
+
+    with _LENT_LOCK:
+        if _LENT["chunks"] == 0:
+            _take_blas_control()
+            _LENT["limits"] = threadpool_limits(limits=1)
+            _LENT["tuned"] = _reuse_freed_memory()
+        _LENT["chunks"] += 1
+    try:
+        yield
+    finally:
+        with _LENT_LOCK:
+            _LENT["chunks"] -= 1
+            if _LENT["chunks"] == 0:
+                _take_blas_control()  # the last chunk to end may run in another thread than the first
+                _LENT["limits"].restore_original_limits()
+                _take_blas_control()
+                if _LENT["tuned"]:
+                    _give_back_freed_memory()
+                _LENT.update(limits=None, tuned=False)
+
+
+def _take_blas_control() -> None:
+    """Let this thread set OpenBLAS's (process-wide) thread count: threadpoolctl (3.8 here) lets
+    only the thread that took control of it set it and silently ignores the others; this clears
+    that control (``OpenBLASController.clear_controlling_thread``). Versions without the rule have
+    nothing to clear."""
+    import threadpoolctl
+
+    clear = getattr(getattr(threadpoolctl, "OpenBLASController", None), "clear_controlling_thread", None)
+    if clear is not None:
+        clear(force=True)
 
 
 @contextmanager
@@ -143,9 +226,10 @@ def _start_worker(ended: Any) -> None:
 def _solve_chunk(case_jsons: list[str], chunk: int | None = None) -> list[dict]:
     """A chunk's summaries, in a worker process or a remote task (no histories come back)."""
     if chunk is None:  # a remote task: its worker process is the executor's (a Dask worker's, say)
-        _worker_process()
+        with _lent_process():
+            return [r.summary for r in _simulate_chunk(case_jsons, None)]
     ended = _RUN_ENDED
-    on_result = None if chunk is None or ended is None else (lambda i, _res: ended.put((chunk, i)))
+    on_result = None if ended is None else (lambda i, _res: ended.put((chunk, i)))
     return [r.summary for r in _simulate_chunk(case_jsons, on_result)]
 
 
@@ -191,9 +275,10 @@ def sweep(
     ``concurrent.futures.Executor`` — on a Dask cluster,
     ``distributed.Client(address).get_executor()`` (a chunk of runs is one task; only the
     summaries come back); the chunks are then made for its workers (a Dask client's threads, a
-    pool's workers) unless ``workers`` says how many. A process that solves chunks (a local
-    worker, the executor's worker process) is set to one BLAS thread and to keep freed memory
-    for its next runs (``_worker_process``).
+    pool's workers) unless ``workers`` says how many. A process that solves chunks is set to one
+    BLAS thread and to keep freed memory for its next runs: a local worker for its life
+    (``_worker_process``), an executor's worker process while its chunks run, after which it is
+    left as it was found (``_lent_process``).
     """
     if not isinstance(case, Case):
         case = Case.model_validate(case)

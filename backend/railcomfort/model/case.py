@@ -656,8 +656,8 @@ class Case(_Section):
         if self.irregularity.abruptness.depth == 0.0:  # the default defect, whose depth is 0 too
             irregularity = self.irregularity.model_copy(update={"abruptness": Abruptness()})
             case = self.model_copy(update={"irregularity": irregularity})
-        # the schema's serialiser (fields in the model's order): 12 µs, against 60 µs for a dict
-        # dump sorted by json (a 6 480-run study takes one key per run before its workers start)
+        # the schema's serialiser (fields in the model's order): 25 µs a key, against 60 µs for a
+        # dict dump sorted by json (a 6 480-run study takes one key per run before its workers start)
         return case.model_dump_json()
 
     def updated(self, updates: dict[str, Any]) -> Case:

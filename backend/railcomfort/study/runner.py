@@ -105,8 +105,8 @@ def _reuse_freed_memory() -> bool:
 
 
 def _environment_threshold(name: str) -> int:
-    """The threshold the process's environment gives glibc (``MALLOC_TRIM_THRESHOLD_`` says a Dask
-    nanny's worker, 64 KiB), else glibc's default [bytes]."""
+    """The threshold the process's environment gives glibc (a Dask nanny starts its workers with
+    ``MALLOC_TRIM_THRESHOLD_=65536``), else glibc's default [bytes]."""
     try:
         return max(0, int(os.environ[name]))
     except (KeyError, ValueError):

@@ -14,6 +14,7 @@ from railcomfort import Case, presets
 from railcomfort.errors import CaseError, PresetNotFound
 from railcomfort.model.case import merge_overrides
 
+from ..store import storage
 from .errors import InvalidInput, case_items, item, split_path
 
 MAX_DEPTH = 32
@@ -95,9 +96,6 @@ def resolve(case: dict[str, Any] | None, preset: str | None, overrides: dict[str
 SECONDS_PER_DOF_STEP = 2.5e-8
 """Measured cost of one structural DOF for one time step in the kernel on the 2-core reference
 machine (paper-example: 5 200 steps × 772 DOFs ≈ 0.1 s); used to say in seconds what a cap means."""
-HISTORY_COPIES = 4
-"""A worker holds each history sample about this many times (solver arrays, result, Arrow table,
-Parquet buffers): the memory estimate is steps × columns × 8 bytes × this."""
 
 
 @dataclass(frozen=True)
@@ -130,7 +128,7 @@ def estimate(case: Case) -> Estimate:
         e.structural_dofs,
         e.history_columns,
         e.work,
-        e.steps * e.history_columns * 8.0 * HISTORY_COPIES,
+        storage.histories_memory(case),
     )
 
 

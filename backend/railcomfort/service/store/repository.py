@@ -379,6 +379,8 @@ def status_counts(db: Database) -> dict[str, int]:
 class Claim:
     attempt: int
     case: dict
+    sweep_id: str | None = None
+    sweep_key: dict | None = None
 
 
 def claim(db: Database, run_id: str, worker: str) -> Claim | None:
@@ -398,9 +400,34 @@ def claim(db: Database, run_id: str, worker: str) -> Claim | None:
                 worker=worker,
                 error=None,
             )
-            .returning(RunRow.attempt, RunRow.case)
+            .returning(RunRow.attempt, RunRow.case, RunRow.sweep_id, RunRow.sweep_key)
         ).first()
-    return Claim(int(row[0]), row[1]) if row is not None else None
+    return Claim(int(row[0]), row[1], row[2], row[3]) if row is not None else None
+
+
+def claim_siblings(
+    db: Database, sweep_id: str, worker: str, limit: int, speed: float | None = None
+) -> list[tuple[str, Claim]]:
+    """Up to ``limit`` queued runs of sweep ``sweep_id`` that no worker has tried before (attempt
+    0), those at ``speed`` first (their wheels stand at the same places: they share a lockstep
+    batch's columns and end together), then the others in grid order; each claimed for this
+    worker as :func:`claim` does (a run another worker takes meanwhile is left to it)."""
+    if limit < 1:
+        return []
+    with db.read() as s:
+        rows = s.execute(
+            select(RunRow.id, RunRow.sweep_key)
+            .where(RunRow.sweep_id == sweep_id, RunRow.status == "queued", RunRow.attempt == 0)
+            .order_by(RunRow.sweep_index)
+        ).all()
+    same = [r[0] for r in rows if isinstance(r[1], dict) and r[1].get("speed") == speed]
+    ids = (same + [r[0] for r in rows if r[0] not in set(same)])[:limit]
+    claimed = []
+    for run_id in ids:
+        got = claim(db, run_id, worker)
+        if got is not None:
+            claimed.append((run_id, got))
+    return claimed
 
 
 def heartbeat(db: Database, run_id: str, attempt: int, progress: float) -> bool:
@@ -413,6 +440,43 @@ def heartbeat(db: Database, run_id: str, attempt: int, progress: float) -> bool:
             .values(progress=min(max(float(progress), 0.0), 1.0), heartbeat_at=now, updated_at=now)
         )
         return res.rowcount > 0
+
+
+def release(db: Database, run_id: str, attempt: int) -> bool:
+    """Undo a :func:`claim` of a run not yet started (a sibling a batch has no room for): back in
+    the queue with its attempt as before, so that its own job claims it as a first attempt."""
+    with db.write() as s:
+        res = s.execute(
+            update(RunRow)
+            .where(RunRow.id == run_id, RunRow.status == "running", RunRow.attempt == attempt)
+            .values(
+                status="queued",
+                attempt=attempt - 1,
+                progress=0.0,
+                started_at=None,
+                heartbeat_at=None,
+                worker=None,
+                updated_at=utcnow(),
+            )
+        )
+        return res.rowcount > 0
+
+
+def heartbeats(db: Database, beats: Sequence[tuple[str, int, float]]) -> set[str]:
+    """:func:`heartbeat` for several runs ``(run_id, attempt, progress)`` in one transaction;
+    returns the ids whose attempt should stop."""
+    now = utcnow()
+    stop = set()
+    with db.write() as s:
+        for run_id, attempt, progress in beats:
+            res = s.execute(
+                update(RunRow)
+                .where(RunRow.id == run_id, RunRow.attempt == attempt, RunRow.status == "running")
+                .values(progress=min(max(float(progress), 0.0), 1.0), heartbeat_at=now, updated_at=now)
+            )
+            if res.rowcount == 0:
+                stop.add(run_id)
+    return stop
 
 
 def finish(db: Database, run_id: str, attempt: int, status: str, **values: Any) -> bool:

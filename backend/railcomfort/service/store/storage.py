@@ -16,6 +16,7 @@ import os
 import shutil
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -25,6 +26,19 @@ import pyarrow.parquet as pq
 ROW_GROUP_ROWS = 65_536
 PRETHIN_ROWS = 1_000_000  # a window longer than this is thinned row group by row group while read
 CSV_BATCH_ROWS = 16_384
+
+HISTORY_COPIES = 4
+"""A worker holds each history sample about this many times (solver arrays, result, Arrow table,
+Parquet buffers): the memory estimate is steps × columns × 8 bytes × this."""
+
+
+def histories_memory(case: Any) -> float:
+    """The memory a worker holds for the histories of ``case`` while it solves and stores them
+    [bytes], estimated in O(1) (``railcomfort.solver.system.estimate``: nothing is built)."""
+    from railcomfort.solver.system import estimate
+
+    e = estimate(case)
+    return e.steps * e.history_columns * 8.0 * HISTORY_COPIES
 
 
 def run_dir(data_dir: Path, run_id: str) -> Path:

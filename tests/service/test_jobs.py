@@ -195,3 +195,83 @@ def test_migrations_upgrade_a_database_made_before_them(tmp_path: Path) -> None:
     row = repo.run_detail(db, "00000000000000aa")
     assert row.lost == 0 and row.brief["simulation"]["speed"] == 33.0
     db.dispose()
+
+
+def _sweep(db: Database, cases: list, speeds: list[float]) -> list[str]:
+    """Queued runs of one sweep, one per case, at the given speeds (their sweep keys)."""
+    sweep = repo.new_sweep(cases[0], sorted(set(speeds)), [0.0], ["peak"], total=len(cases))
+    runs = [
+        repo.new_run(
+            case,
+            sweep_id=sweep.id,
+            sweep_index=i,
+            sweep_key={"speed": speed, "abruptness": 0.0, "placement": "peak", "sample": i},
+        )
+        for i, (case, speed) in enumerate(zip(cases, speeds))
+    ]
+    repo.insert_sweep(db, sweep, runs)
+    return [r.id for r in runs]
+
+
+def _without_cost(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in ("cost", "warnings")}
+
+
+def test_a_sweeps_first_attempts_are_solved_together_with_the_results_of_single_runs(
+    env: tuple[Database, Settings],
+) -> None:
+    import railcomfort as rc
+
+    db, settings = env
+    url, data = settings.db_url, str(settings.data_path)
+    base = presets.get("paper-example")
+    cases = [base.updated({"simulation.speed": 40.0, "irregularity.seed": seed}) for seed in (1, 2, 3, 4)]
+    other = base.updated({"simulation.speed": 60.0})
+    ids = _sweep(db, [c.model_dump(mode="json") for c in [*cases, other]], [40.0] * 4 + [60.0])
+    # the first job takes its sweep's other first-attempt runs, those at its speed first
+    assert execute_run(ids[0], url, data, 4) == "succeeded"
+    rows = [repo.run_detail(db, i) for i in ids]
+    assert [r.status for r in rows] == ["succeeded"] * 4 + ["queued"]
+    assert len({r.worker for r in rows[:4]}) == 1 and all(r.attempt == 1 for r in rows[:4])
+    assert max(r.started_at for r in rows[:4]) < min(r.finished_at for r in rows[:4])  # together
+    assert execute_run(ids[1], url, data, 4) == "skipped"  # its own job comes later and finds it done
+    for case, row in zip(cases, rows):
+        single = rc.simulate(case)
+        assert _without_cost(row.summary) == _without_cost(repo.finite_json(single.summary))  # bit for bit
+        stored = storage.read_columns(
+            storage.histories_path(settings.data_path, row.histories_file), ["time"]
+        )
+        assert row.points == len(stored["time"]) == len(single.histories["time"])
+    assert execute_run(ids[4], url, data, 4) == "succeeded"  # alone: nothing else is queued
+
+
+def test_a_run_on_a_later_attempt_runs_alone_and_takes_no_others(env: tuple[Database, Settings]) -> None:
+    # a run whose worker died may be what killed it: it runs alone, so that its sweep's other
+    # runs are not lost with it again
+    db, settings = env
+    case = presets.get("moving-force-benchmark").model_dump(mode="json")
+    ids = _sweep(db, [case] * 3, [20.0] * 3)
+    first = repo.claim(db, ids[0], "gone:1")
+    assert first is not None and repo.requeue(db, ids[0], first.attempt)  # its worker died
+    assert execute_run(ids[0], settings.db_url, str(settings.data_path), 16) == "succeeded"
+    assert [repo.run_detail(db, i).status for i in ids] == ["succeeded", "queued", "queued"]
+    assert repo.run_detail(db, ids[0]).attempt == 2
+    assert execute_run(ids[1], settings.db_url, str(settings.data_path), 1) == "succeeded"  # batch 1: alone
+    assert repo.run_detail(db, ids[2]).status == "queued"
+
+
+def test_a_batch_takes_no_more_runs_than_the_memory_of_their_histories_allows(
+    env: tuple[Database, Settings],
+) -> None:
+    from railcomfort import Case
+
+    db, settings = env
+    case = presets.get("moving-force-benchmark").model_dump(mode="json")
+    one = storage.histories_memory(Case.model_validate(case))
+    ids = _sweep(db, [case] * 5, [20.0] * 5)
+    # room for the run's own histories and two more
+    assert execute_run(ids[0], settings.db_url, str(settings.data_path), 16, 3.5 * one) == "succeeded"
+    rows = [repo.run_detail(db, i) for i in ids]
+    assert [r.status for r in rows] == ["succeeded"] * 3 + ["queued"] * 2
+    # the others went back as they were: their own jobs claim them as first attempts
+    assert [r.attempt for r in rows[3:]] == [0, 0] and all(r.worker is None for r in rows[3:])

@@ -89,6 +89,13 @@ class Settings(BaseSettings):
     max_attempts: int = Field(
         3, ge=1, description="A run whose worker died this many times is marked failed."
     )
+    sweep_batch: int = Field(
+        16,
+        ge=1,
+        le=64,
+        description="Runs of one sweep a worker takes at once, on their first attempt, and solves in "
+        "lockstep (railcomfort.solver.simulate_many); 1 solves every run alone.",
+    )
     log_level: str = Field("info", description="Log level of the service and its workers.")
     interactive_workers: int = Field(
         1,

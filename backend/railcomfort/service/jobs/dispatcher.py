@@ -75,7 +75,14 @@ class Dispatcher:
     def _make_executor(self) -> Executor:
         s = self.settings
         if s.dask_scheduler:
-            return DaskExecutor(s.dask_scheduler, s.db_url, str(s.data_path), self._on_done)
+            return DaskExecutor(
+                s.dask_scheduler,
+                s.db_url,
+                str(s.data_path),
+                self._on_done,
+                batch=s.sweep_batch,
+                batch_memory=s.max_run_memory,
+            )
         return LocalExecutor(
             s.db_url,
             str(s.data_path),
@@ -84,6 +91,8 @@ class Dispatcher:
             s.log_level,
             reserved=s.interactive_workers,
             nice=s.worker_nice,
+            batch=s.sweep_batch,
+            batch_memory=s.max_run_memory,  # a batch's histories take no more than one run's may
         )
 
     # ---- life cycle

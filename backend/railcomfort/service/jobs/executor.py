@@ -13,6 +13,7 @@ re-submits what was lost.
 from __future__ import annotations
 
 import logging
+import math
 import multiprocessing
 import secrets
 import threading
@@ -84,8 +85,12 @@ class LocalExecutor:
         log_level: str,
         reserved: int = 0,
         nice: int = 0,
+        batch: int = 1,
+        batch_memory: float = math.inf,
     ) -> None:
         self.database_url, self.data_dir, self.n, self.reserved = database_url, data_dir, workers, reserved
+        # runs of one sweep a job may take at once, and the memory of their histories (``execute_run``)
+        self.batch, self.batch_memory = batch, batch_memory
         self.nice = nice  # of the normal workers; the reserved ones keep the service's priority
         self.on_done, self.log_level = on_done, log_level
         self._ctx = multiprocessing.get_context("spawn")
@@ -109,6 +114,8 @@ class LocalExecutor:
                 self.data_dir,
                 self.log_level,
                 self.nice // 2 if reserved else self.nice,
+                self.batch,
+                self.batch_memory,
             ),
             name="railcomfort-worker",
             daemon=True,
@@ -244,13 +251,22 @@ class DaskExecutor:
 
     kind = "dask"
 
-    def __init__(self, address: str, database_url: str, data_dir: str, on_done: DoneCallback) -> None:
+    def __init__(
+        self,
+        address: str,
+        database_url: str,
+        data_dir: str,
+        on_done: DoneCallback,
+        batch: int = 1,
+        batch_memory: float = math.inf,
+    ) -> None:
         self.address, self.database_url, self.data_dir, self.on_done = (
             address,
             database_url,
             data_dir,
             on_done,
         )
+        self.batch, self.batch_memory = batch, batch_memory
         self._client: Any = None
         self._futures: dict[str, Any] = {}
         self._lock = threading.Lock()
@@ -275,6 +291,8 @@ class DaskExecutor:
                 run_id,
                 self.database_url,
                 self.data_dir,
+                self.batch,
+                self.batch_memory,
                 key=f"railcomfort-run-{run_id}-{secrets.token_hex(4)}",
                 pure=False,
                 priority=10 if priority else 0,  # the scheduler runs higher priorities first

@@ -12,6 +12,7 @@ run is no longer this attempt's to finish (DELETE, sweep deletion, re-queue).
 from __future__ import annotations
 
 import logging
+import math
 import os
 import socket
 import threading
@@ -70,6 +71,32 @@ def init_process(log_level: str = "INFO") -> None:
     warm_up()
 
 
+class _BatchMonitor(threading.Thread):
+    """The heartbeat and progress of the runs of a batch, in one transaction every
+    ``MONITOR_INTERVAL`` seconds; cancels a run's solve as soon as its row says it is no longer
+    this attempt's (DELETE, sweep stop or deletion, re-queue)."""
+
+    def __init__(self, db: Database, runs: dict[str, tuple[int, Any]]) -> None:
+        super().__init__(name=f"monitor-batch-{len(runs)}", daemon=True)
+        self.db, self.runs = db, runs  # run id → (attempt, SolveControl)
+        self.stop_event = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop_event.wait(MONITOR_INTERVAL):
+            beats = [(rid, attempt, float(ctl.progress)) for rid, (attempt, ctl) in self.runs.items()]
+            try:
+                lost = repo.heartbeats(self.db, beats)
+            except Exception as exc:  # noqa: BLE001 - a transient database error must not kill the solves
+                log.warning("batch of %d runs: progress update failed: %s", len(beats), exc)
+                continue
+            for rid in lost:
+                self.runs[rid][1].cancel()
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.join(timeout=5)
+
+
 class _Monitor(threading.Thread):
     def __init__(self, db: Database, run_id: str, attempt: int) -> None:
         super().__init__(name=f"monitor-{run_id}", daemon=True)
@@ -107,8 +134,17 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"
 
 
-def execute_run(run_id: str, database_url: str, data_dir: str) -> str:
-    """Solve run ``run_id`` and record the outcome; returns the final status (or 'skipped')."""
+def execute_run(
+    run_id: str, database_url: str, data_dir: str, batch: int = 1, batch_memory: float = math.inf
+) -> str:
+    """Solve run ``run_id`` and record the outcome; returns the final status (or 'skipped').
+
+    A sweep's run on its first attempt takes up to ``batch − 1`` more queued first-attempt runs
+    of its sweep, as many as the estimated memory of their histories together allows
+    (``batch_memory`` [bytes], the service's cap on one run's), and solves them together in
+    lockstep (:func:`_solve_batch`); their own jobs, when they come, find them taken and skip. A
+    run on a later attempt (its worker died) runs alone and takes none: a run that kills its
+    worker dies alone the next time, and the runs it shared a batch with lose one attempt at most."""
     global _jobs
     with _lock:
         _jobs += 1
@@ -118,6 +154,16 @@ def execute_run(run_id: str, database_url: str, data_dir: str) -> str:
         if claim is None:
             return "skipped"
         attempt = claim.attempt
+        if claim.sweep_id is not None and attempt == 1 and batch > 1:
+            speed = (claim.sweep_key or {}).get("speed")
+            mates = _within(
+                db,
+                claim,
+                repo.claim_siblings(db, claim.sweep_id, worker_name(), batch - 1, speed),
+                batch_memory,
+            )
+            if mates:
+                return _solve_batch(db, [(run_id, claim), *mates], Path(data_dir))
         log.info("run %s: attempt %d started", run_id, attempt)
         monitor = _Monitor(db, run_id, attempt)
         monitor.start()
@@ -159,6 +205,85 @@ def _solve_and_store(
         repo.finish(db, run_id, attempt, "failed", error=_describe(exc))
         return "failed"
 
+    return _outcome(db, run_id, attempt, case, result, wall, data_dir)
+
+
+def _within(
+    db: Database, own: repo.Claim, mates: list[tuple[str, repo.Claim]], budget: float
+) -> list[tuple[str, repo.Claim]]:
+    """The claimed siblings whose histories' estimated memory, with the run's own, fits in
+    ``budget`` [bytes], in claim order; the others are released to the queue as they were."""
+    from pydantic import ValidationError
+
+    from railcomfort import Case
+
+    def memory(case: dict) -> float:
+        try:
+            return storage.histories_memory(Case.model_validate(case))
+        except ValidationError:  # an invalid case fails in the batch, as it would alone
+            return 0.0
+
+    used, kept = memory(own.case), []
+    for run_id, claim in mates:
+        need = memory(claim.case)
+        if used + need <= budget:
+            used += need
+            kept.append((run_id, claim))
+        else:
+            repo.release(db, run_id, claim.attempt)
+    return kept
+
+
+def _solve_batch(db: Database, claims: list[tuple[str, repo.Claim]], data_dir: Path) -> str:
+    """Solve the claimed runs of a sweep together (``simulate_many``: lockstep batches of the runs
+    that share a structure and a time step, the same results as one by one) and record each
+    outcome as its run ends; returns the status of the first."""
+    from railcomfort import Case
+    from railcomfort.solver import SolveControl, simulate_many
+
+    statuses: dict[str, str] = {}
+    cases, runs = [], []
+    for run_id, claim in claims:
+        try:
+            cases.append(Case.model_validate(claim.case))
+            runs.append((run_id, claim.attempt))
+        except Exception as exc:  # noqa: BLE001 - this run's own fault: the others go on
+            repo.finish(db, run_id, claim.attempt, "failed", error=_describe(exc))
+            statuses[run_id] = "failed"
+    log.info("runs %s: a batch of %d started", ", ".join(r for r, _ in runs), len(runs))
+    controls = [SolveControl() for _ in runs]
+    monitor = _BatchMonitor(db, {rid: (attempt, ctl) for (rid, attempt), ctl in zip(runs, controls)})
+    monitor.start()
+    t0 = time.perf_counter()
+
+    def ended(i: int, result: Any) -> None:
+        run_id, attempt = runs[i]
+        if result.status == "cancelled":
+            repo.finish(db, run_id, attempt, "cancelled", error="cancelled")
+            statuses[run_id] = "cancelled"
+            return
+        cost = result.summary.get("cost") or {}  # the run's share of the batch
+        wall = float(cost.get("wall_seconds") or (time.perf_counter() - t0))
+        statuses[run_id] = _outcome(db, run_id, attempt, cases[i], result, wall, data_dir)
+
+    try:
+        warm_up()
+        simulate_many(cases, controls=controls, on_result=ended)
+    except Exception as exc:  # noqa: BLE001 - the runs not yet recorded fail with it
+        log.exception("a batch of %d runs failed", len(runs))
+        for run_id, attempt in runs:
+            if run_id not in statuses:
+                repo.finish(db, run_id, attempt, "failed", error=_describe(exc))
+                statuses[run_id] = "failed"
+    finally:
+        monitor.stop()
+    return statuses.get(claims[0][0], "failed")
+
+
+def _outcome(
+    db: Database, run_id: str, attempt: int, case: Any, result: Any, wall: float, data_dir: Path
+) -> str:
+    """Record a finished solve: a numerical failure with its message, a success with its histories."""
     if getattr(result, "status", "succeeded") != "succeeded":
         message = getattr(result, "message", "") or "the solver reported a failure"
         repo.finish(
@@ -218,7 +343,15 @@ def _store(
     return "succeeded"
 
 
-def worker_main(conn: Any, database_url: str, data_dir: str, log_level: str = "INFO", nice: int = 0) -> None:
+def worker_main(
+    conn: Any,
+    database_url: str,
+    data_dir: str,
+    log_level: str = "INFO",
+    nice: int = 0,
+    batch: int = 1,
+    batch_memory: float = math.inf,
+) -> None:
     """A local worker process: take run ids from ``conn`` one at a time, answer each when done.
 
     ``nice`` lowers the process's CPU priority (``os.nice``): on a machine with as many workers as
@@ -246,7 +379,7 @@ def worker_main(conn: Any, database_url: str, data_dir: str, log_level: str = "I
             return
         error = None
         try:
-            execute_run(run_id, database_url, data_dir)
+            execute_run(run_id, database_url, data_dir, batch, batch_memory)
         except Exception as exc:  # noqa: BLE001 - reported to the dispatcher, which retries
             log.exception("run %s: job failed", run_id)
             error = f"{type(exc).__name__}: {exc}"

@@ -58,10 +58,13 @@ def loopback_only(url: str) -> None:
         sys.exit(f"load.py sends traffic to loopback addresses only, not {host!r}")
 
 
-def start_server(workers: int) -> tuple[subprocess.Popen, str, str]:
+def start_server(workers: int, settings: dict[str, str] | None = None) -> tuple[subprocess.Popen, str, str]:
+    """A local server with ``workers`` and the service's defaults but for ``settings``
+    (``RAILCOMFORT_<NAME>`` → value); returns the process, its URL and its data directory."""
     data = tempfile.mkdtemp(prefix="railcomfort-load-")
     port = free_port()
     env = {k: v for k, v in os.environ.items() if not k.startswith("RAILCOMFORT_")}
+    env.update(settings or {})
     env["RAILCOMFORT_DATA_DIR"] = data
     env["RAILCOMFORT_LOG_LEVEL"] = "warning"
     env.setdefault("NUMBA_CACHE_DIR", os.path.join(os.path.dirname(__file__), "..", ".numba-cache"))

@@ -1,12 +1,14 @@
-"""The job: solve one run, in a worker process (local pool or Dask worker).
+"""The job: solve one run (and, for a sweep's point on its first attempt, a batch of its sweep's
+other queued points with it), in a worker process (local pool or Dask worker).
 
-``execute_run(run_id, database_url, data_dir)`` is the only function an executor calls.
-It is idempotent: it claims the run first (queued → running, attempt + 1) and does
-nothing if the run is gone, cancelled, finished or taken by another worker; every later
-write names its attempt, so a duplicate or late job can never overwrite the accepted
-outcome. A monitor thread writes the kernel's progress and a heartbeat every
-``MONITOR_INTERVAL`` seconds and calls ``control.cancel()`` as soon as the row says the
-run is no longer this attempt's to finish (DELETE, sweep deletion, re-queue).
+``execute_run(run_id, database_url, data_dir, batch, batch_memory)`` is the only function an
+executor calls. It is idempotent: it claims the run first (queued → running, attempt + 1) and
+does nothing if the run is gone, cancelled, finished or taken by another worker (a batch of
+another job, say); every later write names its attempt, so a duplicate or late job can never
+overwrite the accepted outcome. A monitor thread writes the kernel's progress and a heartbeat
+every ``MONITOR_INTERVAL`` seconds (one transaction for a batch) and calls ``control.cancel()``
+as soon as the row says the run is no longer this attempt's to finish (DELETE, sweep deletion,
+re-queue).
 """
 
 from __future__ import annotations

@@ -421,7 +421,8 @@ def claim_siblings(
             .order_by(RunRow.sweep_index)
         ).all()
     same = [r[0] for r in rows if isinstance(r[1], dict) and r[1].get("speed") == speed]
-    ids = (same + [r[0] for r in rows if r[0] not in set(same)])[:limit]
+    taken = set(same)
+    ids = (same + [r[0] for r in rows if r[0] not in taken])[:limit]
     claimed = []
     for run_id in ids:
         got = claim(db, run_id, worker)

@@ -264,10 +264,11 @@ def test_a_batch_takes_no_more_runs_than_the_memory_of_their_histories_allows(
     env: tuple[Database, Settings],
 ) -> None:
     from railcomfort import Case
+    from railcomfort.solver.system import estimate
 
     db, settings = env
     case = presets.get("moving-force-benchmark").model_dump(mode="json")
-    one = storage.histories_memory(Case.model_validate(case))
+    one = storage.histories_memory(estimate(Case.model_validate(case)))
     ids = _sweep(db, [case] * 5, [20.0] * 5)
     # room for the run's own histories and two more
     assert execute_run(ids[0], settings.db_url, str(settings.data_path), 16, 3.5 * one) == "succeeded"

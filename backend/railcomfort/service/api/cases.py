@@ -128,7 +128,7 @@ def estimate(case: Case) -> Estimate:
         e.structural_dofs,
         e.history_columns,
         e.work,
-        storage.histories_memory(case),
+        storage.histories_memory(e),
     )
 
 

@@ -218,10 +218,11 @@ def _within(
     from pydantic import ValidationError
 
     from railcomfort import Case
+    from railcomfort.solver.system import estimate
 
     def memory(case: dict) -> float:
         try:
-            return storage.histories_memory(Case.model_validate(case))
+            return storage.histories_memory(estimate(Case.model_validate(case)))
         except ValidationError:  # an invalid case fails in the batch, as it would alone
             return 0.0
 

@@ -336,23 +336,24 @@ def active_runs(db: Database) -> list[tuple[str, str, int, int, str | None, date
     return [(r[0], r[1], int(r[2] or 0), int(r[3] or 0), r[4], r[5], int(r[6] or 0)) for r in rows]
 
 
-def requeue(db: Database, run_id: str, attempt: int, charge: bool = True) -> bool:
-    """Put a running run whose worker is gone back in the queue (if nobody else did); ``charge``
-    counts the loss against the run (``lost`` + 1)."""
+def _back_in_queue(db: Database, run_id: str, running: int, **values: Any) -> bool:
+    """running (attempt ``running``) → queued, with no worker, progress or heartbeat, and
+    ``values``; False if the run is no longer that attempt's."""
     with db.write() as s:
         res = s.execute(
             update(RunRow)
-            .where(RunRow.id == run_id, RunRow.status == "running", RunRow.attempt == attempt)
+            .where(RunRow.id == run_id, RunRow.status == "running", RunRow.attempt == running)
             .values(
-                status="queued",
-                progress=0.0,
-                worker=None,
-                heartbeat_at=None,
-                updated_at=utcnow(),
-                lost=RunRow.lost + (1 if charge else 0),
+                status="queued", progress=0.0, worker=None, heartbeat_at=None, updated_at=utcnow(), **values
             )
         )
         return res.rowcount > 0
+
+
+def requeue(db: Database, run_id: str, attempt: int, charge: bool = True) -> bool:
+    """Put a running run whose worker is gone back in the queue (if nobody else did); ``charge``
+    counts the loss against the run (``lost`` + 1)."""
+    return _back_in_queue(db, run_id, attempt, lost=RunRow.lost + (1 if charge else 0))
 
 
 def fail_active(db: Database, run_id: str, message: str) -> bool:
@@ -433,34 +434,13 @@ def claim_siblings(
 
 def heartbeat(db: Database, run_id: str, attempt: int, progress: float) -> bool:
     """Record progress; False when this attempt should stop (cancelled, deleted or superseded)."""
-    now = utcnow()
-    with db.write() as s:
-        res = s.execute(
-            update(RunRow)
-            .where(RunRow.id == run_id, RunRow.attempt == attempt, RunRow.status == "running")
-            .values(progress=min(max(float(progress), 0.0), 1.0), heartbeat_at=now, updated_at=now)
-        )
-        return res.rowcount > 0
+    return run_id not in heartbeats(db, [(run_id, attempt, progress)])
 
 
 def release(db: Database, run_id: str, attempt: int) -> bool:
     """Undo a :func:`claim` of a run not yet started (a sibling a batch has no room for): back in
     the queue with its attempt as before, so that its own job claims it as a first attempt."""
-    with db.write() as s:
-        res = s.execute(
-            update(RunRow)
-            .where(RunRow.id == run_id, RunRow.status == "running", RunRow.attempt == attempt)
-            .values(
-                status="queued",
-                attempt=attempt - 1,
-                progress=0.0,
-                started_at=None,
-                heartbeat_at=None,
-                worker=None,
-                updated_at=utcnow(),
-            )
-        )
-        return res.rowcount > 0
+    return _back_in_queue(db, run_id, attempt, attempt=attempt - 1, started_at=None)
 
 
 def heartbeats(db: Database, beats: Sequence[tuple[str, int, float]]) -> set[str]:

@@ -32,13 +32,10 @@ HISTORY_COPIES = 4
 Parquet buffers): the memory estimate is steps × columns × 8 bytes × this."""
 
 
-def histories_memory(case: Any) -> float:
-    """The memory a worker holds for the histories of ``case`` while it solves and stores them
-    [bytes], estimated in O(1) (``railcomfort.solver.system.estimate``: nothing is built)."""
-    from railcomfort.solver.system import estimate
-
-    e = estimate(case)
-    return e.steps * e.history_columns * 8.0 * HISTORY_COPIES
+def histories_memory(estimate: Any) -> float:
+    """The memory a worker holds for the histories of a run while it solves and stores them
+    [bytes], from the run's O(1) estimate (``railcomfort.solver.system.estimate(case)``)."""
+    return estimate.steps * estimate.history_columns * 8.0 * HISTORY_COPIES
 
 
 def run_dir(data_dir: Path, run_id: str) -> Path:

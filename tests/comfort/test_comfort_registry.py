@@ -253,3 +253,34 @@ def test_every_index_of_records_combined_from_a_shared_basis_is_what_the_records
                 else:
                     assert other[name] == value, name
     assert {"spectrum", "wk", "wb"} <= set(shared.__dict__)  # the basis's FFTs, once for both blocks
+
+
+def test_a_seat_that_cancels_its_basis_records_keeps_its_digits():
+    """Records that are near-cancelling differences of their basis records (a seat near the node
+    of the body's pitch: what is left of bounce − 8·pitch is d = 1e-1 … 1e-6 of the terms) lose
+    no more digits than combining their spectra loses (about 1e-16/d relative: the matrix form
+    cᵀ·G·c alone would lose 1e-16/d², 2e-10 at d = 1e-3); an ordinary combination takes the
+    basis's matrices, computed once, to 1e-12 of the records' own FFTs."""
+    from railcomfort.comfort.registry import Signals
+
+    rng = np.random.default_rng(13)
+    n = 3001
+    bounce = rng.standard_normal(n)
+    lever = 8.0
+    depths = [1e-1, 1e-2, 1e-3, 1e-4, 1e-6]
+    b = np.column_stack([bounce, *[(bounce + d * rng.standard_normal(n)) / lever for d in depths]])
+    c = np.zeros((b.shape[1], len(depths) + 1))
+    c[0, :] = 1.0
+    for j in range(len(depths)):
+        c[j + 1, j] = -lever  # bounce − 8·pitch_j: exactly the d-sized rest, in the time domain
+    c[1, -1] = 0.5  # an ordinary combination
+    records = np.asfortranarray(b @ c)
+    names = ["sperling", "iso2631_wk_rms"]
+    plain = comfort.evaluate_many(records, DT, names=names, ratings=False)
+    shared = Signals(b, DT)
+    combined = comfort.evaluate_many(records, DT, names=names, ratings=False, basis=(shared, c))
+    for j, (one, other) in enumerate(zip(plain, combined)):
+        rel = 1e-13 + 1e-14 / depths[j] if j < len(depths) else 1e-12
+        for name in names:
+            assert other[name] == pytest.approx(one[name], rel=rel), (j, name)
+    assert set(shared.__dict__["_grams"]) == {"sperling_filter", "wk"}  # the basis's matrices, once

@@ -7,9 +7,18 @@ import math
 
 import numpy as np
 
+from ._power import line_power
 from ._validation import as_frequency, as_record, check_positive
 
-__all__ = ["WK_PARAMETERS", "iso2631_wk_rms", "wk_magnitude", "wk_response"]
+__all__ = [
+    "WK_PARAMETERS",
+    "iso2631_wk_rms",
+    "wk_lines",
+    "wk_magnitude",
+    "wk_response",
+    "wk_rms_from_power",
+    "wk_rms_from_spectrum",
+]
 
 WK_PARAMETERS: dict[str, float] = {
     "f1": 0.4,
@@ -166,15 +175,21 @@ def wk_rms_from_spectrum(spectrum: np.ndarray, n: int, dt: float) -> np.ndarray:
     (N//2 + 1,) or (N//2 + 1, k) for k records of N samples at ``dt`` [s]; returns a 0-d or
     (k,) array. Arguments are not checked here.
     """
-    shape = (-1,) + (1,) * (spectrum.ndim - 1)
-    power = (spectrum.real**2 + spectrum.imag**2) * _wk_squared_on_grid(n, dt).reshape(shape)
-    power[1 : (n + 1) // 2] *= 2.0
-    return np.sqrt(np.sum(power, axis=0) / (n * n))
+    return wk_rms_from_power(line_power(spectrum, slice(None), wk_lines(n, dt)), n)
+
+
+def wk_rms_from_power(power: np.ndarray, n: int) -> np.ndarray:
+    """a_w [m/s²] from P = Σ w·|X|² over every rfft line with the weights of :func:`wk_lines`
+    (X [m/s²] the rfft of an n-sample mean-removed record): a_w = √(P/N²)."""
+    return np.sqrt(power / (n * n))
 
 
 @functools.lru_cache(maxsize=32)
-def _wk_squared_on_grid(n: int, dt: float) -> np.ndarray:
-    """|Wk|² on the rfft frequencies of an n-sample record (a run evaluates many records of one length)."""
+def wk_lines(n: int, dt: float) -> np.ndarray:
+    """Each rfft line's weight c_k·|Wk(f_k)|² for an n-sample record at ``dt`` [s] (c_k of the Notes
+    of :func:`iso2631_wk_rms`) [-]: a_w reads the record's spectrum only through P = Σ w·|X|²
+    (:func:`wk_rms_from_power`). Read-only; a run evaluates many records of one length."""
     w2 = wk_magnitude(np.fft.rfftfreq(n, dt)) ** 2
+    w2[1 : (n + 1) // 2] *= 2.0
     w2.setflags(write=False)
     return w2

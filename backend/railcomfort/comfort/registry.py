@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from .iso2631 import WK_PARAMETERS, wk_rms_from_spectrum
+from ._power import line_power
+from .iso2631 import WK_PARAMETERS, wk_lines, wk_rms_from_power
 from .ratings import (
     CONTINUOUS_COMFORT_SCALE,
     GBT5599_SCALE,
@@ -42,7 +43,7 @@ from .running import (
     vdv_columns,
     window_samples,
 )
-from .sperling import sperling_from_spectrum
+from .sperling import M_TO_CM, filter_form_lines, sperling_filter_from_power, sperling_from_spectrum
 from .weighting import WB_PARAMETERS, response_on_grid
 
 __all__ = [
@@ -71,8 +72,21 @@ class Limit:
     label: str
 
 
+GRAM_CANCELLATION = 1e-2
+"""A record combined from a basis takes its weighted spectral power from the basis's matrix
+(``Signals.line_power``) when that power is at least this fraction of the sum of the magnitudes
+of its terms, Σ|c_d|·|G_de|·|c_e| [-]: the rounding of cᵀ·G·c, a few ulp of that sum, is then
+below about 1e-13 of the power; a record that cancels its basis more deeply has its own spectrum
+formed."""
+
+
 def _combined(b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """The columns of ``b`` (N, m) combined by ``c`` (m, k): b·c as a column-major (N, k) block."""
+    """The columns of ``b`` (N, m) combined by ``c`` (m, k): b·c as a column-major (N, k) block
+    (complex ``b``: its real and imaginary parts combined in one product, on the float view of
+    its column-major block)."""
+    if np.iscomplexobj(b):
+        columns = np.asfortranarray(b).T  # (m, N) rows, C-contiguous: each row N (re, im) pairs
+        return (c.T @ columns.view(np.float64)).view(np.complex128).T
     return (c.T @ b.T).T
 
 
@@ -139,8 +153,31 @@ class Signals:
         share (records combined from a basis: the basis's spectra combined, the FFT being linear)."""
         if self._basis is not None:
             basis, c = self._basis
-            return _combined(basis.spectrum.real, c) + 1j * _combined(basis.spectrum.imag, c)
+            return _combined(basis.spectrum, c)
         return _spectrum(self.acceleration)
+
+    def line_power(self, name: str, lines: slice, weights: np.ndarray) -> np.ndarray:
+        """P = Σ w·|X|² of each record's spectrum X over ``lines`` with ``weights`` (one per line),
+        the weighting named ``name`` [m²/s⁴]. Records combined from a basis, X = B·c, take it as
+        the quadratic form cᵀ·G·c of the basis's matrix G = Re(Bᴴ·diag(w)·B) (m × m, computed
+        once per weighting and shared by every block combined from the basis): their own
+        spectra are never formed (a carriage's 21 seats from 4 DOFs' spectra)."""
+        if self._basis is None:
+            return line_power(self.spectrum, lines, weights)
+        basis, c = self._basis
+        grams = basis.__dict__.setdefault("_grams", {})
+        if name not in grams:
+            b = basis.spectrum[lines]
+            grams[name] = (b.conj().T @ (b * weights[:, None])).real
+        g = grams[name]
+        power = np.sum((g @ c) * c, axis=0)
+        # a record that is a near-cancelling difference of its basis records (a point near the
+        # node of a motion) loses digits in cᵀ·G·c: those records' spectra are formed instead
+        scale = np.sum((np.abs(g) @ np.abs(c)) * np.abs(c), axis=0)
+        poor = np.flatnonzero(power < GRAM_CANCELLATION * scale)
+        if poor.size:
+            power[poor] = line_power(_combined(basis.spectrum[lines], c[:, poor]), slice(None), weights)
+        return power
 
     def sperling_form(self, method: str) -> np.ndarray:
         """Sperling Wz of the record(s) in the form ``method`` ("filter" or "peak"), each form
@@ -148,17 +185,22 @@ class Signals:
         forms = self.__dict__.setdefault("_sperling_forms", {})
         if method not in forms:
             n = self.acceleration.shape[0]
-            cm = self.spectrum * 100.0  # Sperling's constants are for cm/s²
-            forms[method] = np.where(
-                self.constant, 0.0, sperling_from_spectrum(cm, n, self.dt, method, SPERLING_LOWEST_FREQUENCY)
-            )
+            if method == "filter":
+                lines, weights = filter_form_lines(n, self.dt, SPERLING_LOWEST_FREQUENCY)
+                power = self.line_power("sperling_filter", lines, weights) * (M_TO_CM * M_TO_CM)
+                value = sperling_filter_from_power(power, n, self.dt)
+            else:
+                cm = self.spectrum * M_TO_CM  # Sperling's constants are for cm/s²
+                value = sperling_from_spectrum(cm, n, self.dt, method, SPERLING_LOWEST_FREQUENCY)
+            forms[method] = np.where(self.constant, 0.0, value)
         return forms[method]
 
     @cached_property
     def wk_rms(self) -> np.ndarray:
         """ISO 2631 Wk-weighted r.m.s. [m/s²] (:func:`~railcomfort.comfort.iso2631_wk_rms`)."""
         n = self.acceleration.shape[0]
-        return np.where(self.constant, 0.0, wk_rms_from_spectrum(self.spectrum, n, self.dt))
+        power = self.line_power("wk", slice(None), wk_lines(n, self.dt))
+        return np.where(self.constant, 0.0, wk_rms_from_power(power, n))
 
     def _weighted(self, weighting: str) -> np.ndarray:
         """The record(s) weighted by the FFT method of :func:`~railcomfort.comfort.weighted` (EN

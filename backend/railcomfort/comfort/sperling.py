@@ -12,22 +12,27 @@ from typing import Literal
 
 import numpy as np
 
+from ._power import line_power
 from ._validation import as_frequency, as_record, check_positive
 
 __all__ = [
+    "M_TO_CM",
     "SPERLING_METHODS",
+    "filter_form_lines",
     "one_sided_amplitude",
     "one_sided_psd",
     "sperling",
     "sperling_filter_weighting",
     "sperling_frequency_factor",
+    "sperling_filter_from_power",
     "sperling_from_spectrum",
 ]
 
 SPERLING_METHODS: tuple[str, ...] = ("filter", "peak")
 """Names accepted by ``sperling(..., method=...)``."""
 
-_M_TO_CM = 100.0
+M_TO_CM = 100.0
+"""cm per m: Sperling's constants are for accelerations in cm/s² [cm/m]."""
 _FILTER_EXPONENT = 6.67
 _PEAK_COEFFICIENT = 0.896
 # Spectral lines at the band edges are kept when they miss the edge by rounding only.
@@ -259,7 +264,7 @@ def sperling(
        performance and accreditation test.
     .. [3] railcomfort documentation, docs/comfort.md.
     """
-    record = as_record("acceleration", acceleration) * _M_TO_CM
+    record = as_record("acceleration", acceleration) * M_TO_CM
     step = check_positive("dt", dt, "s")
     if method not in SPERLING_METHODS:
         raise ValueError(f"method must be one of {', '.join(map(repr, SPERLING_METHODS))}, got {method!r}")
@@ -288,17 +293,36 @@ def sperling_from_spectrum(
     (N//2 + 1,) for one record or (N//2 + 1, k) for k records of N samples at ``dt`` [s];
     returns Wz [-] as a 0-d or (k,) array. Arguments are not checked here.
     """
-    df = 1.0 / (n * dt)
+    if method == "filter":
+        band, weights = filter_form_lines(n, dt, f_min, f_max)
+        return sperling_filter_from_power(line_power(spectrum, band, weights), n, dt)
     band, double, weight = _lines(n, dt, method, f_min, f_max)
     in_band = spectrum[band]
     power = in_band.real**2 + in_band.imag**2
     shape = (-1,) + (1,) * (spectrum.ndim - 1)
-    if method == "filter":
-        psd = power * (dt / n) * double.reshape(shape)
-        weighted_power = np.sum(psd * weight.reshape(shape), axis=0) * df
-        return (2.0 * weighted_power) ** (1.0 / _FILTER_EXPONENT)
     amplitude = np.sqrt(power) / n * double.reshape(shape)
     return _PEAK_COEFFICIENT * np.sum(amplitude**3 * weight.reshape(shape), axis=0) ** 0.1
+
+
+@functools.lru_cache(maxsize=64)
+def filter_form_lines(n: int, dt: float, f_min: float = 0.5, f_max: float = 40.0) -> tuple[slice, np.ndarray]:
+    """The spectral lines of the filter form for an n-sample record at ``dt`` [s] (a slice of the
+    rfft lines in [f_min, f_max] [Hz]) and each line's weight w = c·B(f)² (c = 2, or 1 at 0 Hz
+    and at the Nyquist line of an even n) [-]: the filter form reads a record's spectrum X only
+    through P = Σ w·|X|² over these lines (:func:`sperling_filter_from_power`), a quadratic form
+    that records combined from a few others can take from those others' spectra."""
+    band, double, weight = _lines(n, dt, "filter", f_min, f_max)
+    weights = double * weight
+    weights.setflags(write=False)
+    return band, weights
+
+
+def sperling_filter_from_power(power: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """Wz of the filter form [-] from P = Σ w·|X|² over :func:`filter_form_lines` (X the rfft of
+    the mean-removed record in cm/s², n samples at ``dt`` [s]): the weighted PSD integral
+    ∫G·B² df = P·(Δt/N)·Δf, and Wz = (2∫G·B² df)^(1/6.67) (Notes of :func:`sperling`)."""
+    df = 1.0 / (n * dt)
+    return (2.0 * (power * (dt / n) * df)) ** (1.0 / _FILTER_EXPONENT)
 
 
 @functools.lru_cache(maxsize=64)

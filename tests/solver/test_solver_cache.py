@@ -52,3 +52,38 @@ def test_the_depths_and_placements_of_one_speed_and_seed_share_one_lead_in():
     # the cache hands out copies: changing a system's start state leaves the cached one
     fresh.vv0[:] = 0.0
     assert np.array_equal(build_system(base).vv0, plain.vv0)
+
+
+def test_lead_in_profiles_that_differ_only_between_the_rows_of_the_key_are_not_confused():
+    """The lead-in's key holds a sample of its profile's rows: a profile equal to a cached one at
+    those rows and different between them gets its own lead-in, the one computed afresh."""
+    import numpy as np
+
+    from railcomfort.irregularity import sampler
+    from railcomfort.solver import system as S
+
+    case = rc.presets.get("paper-example").updated({"simulation.speed": 60.0, "irregularity.seed": 43})
+    plain = build_system(case)
+    vehicle, structure, x0 = plain.vehicle, plain.structure, plain.contact_x0
+    law = case.vehicle.contact.law()
+    nlead = S.lead_in_steps(case)
+    t = np.arange(-nlead, 1) * case.simulation.time_step
+    xs = x0[None, :] + case.simulation.speed * t[:, None]
+    r_lead = sampler(case)(xs.ravel()).reshape(xs.shape)
+    statics = S._static_cached(case, vehicle, structure, x0, np.zeros(len(x0)), law)
+    sampled = S._sample_rows(r_lead)
+    other = r_lead.copy()
+    row = next(i for i in range(1, len(other)) if not any(np.array_equal(other[i], s) for s in sampled))
+    other[row] += 1e-4  # a 0.1 mm step in one row the key does not hold
+    assert np.array_equal(S._sample_rows(other), sampled)
+
+    first = S._lead_in_cached(case, vehicle, structure, x0, *statics, r_lead, law)
+    second = S._lead_in_cached(case, vehicle, structure, x0, *statics, other, law)
+    again = S._lead_in_cached(case, vehicle, structure, x0, *statics, r_lead, law)
+    fresh = S._run_lead_in(case, vehicle, structure, x0, *statics, other, law)
+    assert not np.array_equal(first[1], second[1])  # the velocities at the start differ
+    for got, want in zip(second, fresh):
+        assert np.array_equal(got, want)
+    for got, want in zip(again, first):
+        assert np.array_equal(got, want)
+    assert np.array_equal(first[0], plain.uv0) and np.array_equal(first[1], plain.vv0)

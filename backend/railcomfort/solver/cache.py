@@ -21,7 +21,7 @@ ENTRIES: dict[str, int] = {
     "factor": 8,  # banded LDLᵀ of K̂ and the band forms of M and C, per (a0, a1)
     "operators": 8,  # the kernels' shared structure operators, per time step and Newmark constants
     "static": 32,  # the static state of a vehicle at its start position, per vehicle and profile there
-    "lead_in": 64,  # the vehicle's state after its lead-in, per vehicle, start and profile before it (seeds of a speed)
+    "lead_in": 64,  # the vehicle's state after its lead-in, per vehicle, start and profile before it (seeds of a speed; each keeps its profile, 0.2 MB for 3 s)
     "midspan_flexibility": 1,  # K⁻¹·e_mid per span: the midspan influence lines
     "static_midspan": 32,  # quasi-static midspan deflections along a run, per speed, start, loads and steps
 }

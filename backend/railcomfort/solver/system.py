@@ -325,20 +325,44 @@ def _lead_in_cached(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, la
     """The lead-in's end state, cached on the structure: the depths and placements of a defect on
     the bridge leave the profile before the start as it is, so the points of one speed and seed
     share one lead-in. The static state (``us0, uv_ref, p_ref``) follows from the vehicle, the
-    start and the structure, all in the key."""
+    start and the structure, all in the key. The key holds a sample of the profile's rows, not
+    all of it (hashing a 3 s lead-in's profile took 0.25 ms a run); the entry keeps the whole
+    profile and a hit is taken only when it is equal, else the profile's digest is added to the
+    key."""
     sim = case.simulation
     key = (
         *_vehicle_key(case), x0.tobytes(),
         sim.time_step, sim.newmark_gamma, sim.newmark_beta,
-        hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest(), r_lead.shape,
+        r_lead.shape, _sample_rows(r_lead).tobytes(),
     )  # fmt: skip
-    hit = cached(
+    profile, state = cached(
         structure,
         "lead_in",
         key,
-        lambda: _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law),
+        lambda: (r_lead.copy(), _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law)),
     )
-    return tuple(a.copy() for a in hit)
+    if not np.array_equal(profile, r_lead):  # profiles that agree at the sampled rows only
+        profile, state = cached(
+            structure,
+            "lead_in",
+            (*key, hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest()),
+            lambda: (
+                r_lead.copy(),
+                _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law),
+            ),
+        )
+    return tuple(a.copy() for a in state)
+
+
+LEAD_IN_KEY_ROWS = 64
+"""Rows of the lead-in's profile that its cache key holds (evenly spaced); a hit is confirmed on
+the whole profile, which the entry keeps."""
+
+
+def _sample_rows(r: np.ndarray) -> np.ndarray:
+    """About :data:`LEAD_IN_KEY_ROWS` evenly spaced rows of ``r``, the last included."""
+    step = max(1, r.shape[0] // LEAD_IN_KEY_ROWS)
+    return np.ascontiguousarray(r[::-step])
 
 
 def _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law):

@@ -212,9 +212,21 @@ class Signals:
             basis, c = self._basis
             return _combined(getattr(basis, weighting), c)
         n = self.acceleration.shape[0]
-        h = response_on_grid(weighting, "en12299", n, self.dt)
-        y = np.fft.irfft(self.spectrum * (h if self.spectrum.ndim == 1 else h[:, None]), n=n, axis=0)
-        return np.asfortranarray(y) if y.ndim == 2 else y
+        spectrum = self.spectrum
+        if spectrum.ndim == 1:
+            return np.fft.irfft(spectrum * response_on_grid(weighting, "en12299", n, self.dt), n=n)
+        both = self.__dict__.get("_wk_wb")
+        if both is None:
+            # a block's Wk and Wb histories in one inverse FFT of both (a run's summary reads
+            # both; an FFT of an awkward length pays most of its cost once per call)
+            m = spectrum.shape[1]
+            stacked = np.empty((spectrum.shape[0], 2 * m), dtype=complex, order="F")
+            for j, name in enumerate(("wk", "wb")):
+                h = response_on_grid(name, "en12299", n, self.dt)
+                np.multiply(spectrum, h[:, None], out=stacked[:, j * m : (j + 1) * m])
+            y = np.asfortranarray(np.fft.irfft(stacked, n=n, axis=0))
+            both = self.__dict__["_wk_wb"] = {"wk": y[:, :m], "wb": y[:, m:]}
+        return both[weighting]
 
     @cached_property
     def wk(self) -> np.ndarray:
@@ -608,13 +620,16 @@ def evaluate_many(
     if basis is not None:
         b, c = basis
         block._basis = (b if isinstance(b, Signals) else Signals(b, dt), np.asarray(c, dtype=float))  # noqa: SLF001
-    columns = [block.column(j) for j in range(k)]
     chosen = _chosen(names, displacement is not None)
+    columns: list[Signals] = []  # one Signals per record, made only for an index that needs it
     values: dict[str, list] = {}
     for index in chosen:
         if index.columns:
-            values[index.name] = list(np.broadcast_to(np.asarray(index.function(block), dtype=float), (k,)))
+            values[index.name] = np.broadcast_to(
+                np.asarray(index.function(block), dtype=float), (k,)
+            ).tolist()
         else:
+            columns = columns or [block.column(j) for j in range(k)]
             values[index.name] = [index.function(c) for c in columns]
     return [
         _record({name: v[j] for name, v in values.items()}, chosen, sperling_method, ratings)

@@ -7,6 +7,7 @@ records, each ``{"name", "value", "limit", "unit", "passed", "governing", "sourc
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 
 import numpy as np
@@ -50,10 +51,18 @@ def lowpass(signal: np.ndarray, dt: float, cutoff: float) -> np.ndarray:
         return x
     n = scipy.fft.next_fast_len(2 * x.size, real=True)
     spec = np.fft.rfft(x, n)
+    return np.fft.irfft(spec * _lowpass_gain(n, float(dt), float(cutoff)), n)[: x.size]
+
+
+@functools.lru_cache(maxsize=32)
+def _lowpass_gain(n: int, dt: float, cutoff: float) -> np.ndarray:
+    """The gain of :func:`lowpass` on the rfft lines of an n-sample (padded) record at ``dt`` [s]
+    [-], read-only: the runs of a sweep at one speed filter records of one length."""
     f = np.fft.rfftfreq(n, dt)
     lo, hi = PASS_BAND * cutoff, STOP_BAND * cutoff
     gain = np.where(f <= lo, 1.0, np.where(f >= hi, 0.0, 0.5 * (1 + np.cos(np.pi * (f - lo) / (hi - lo)))))
-    return np.fft.irfft(spec * gain, n)[: x.size]
+    gain.setflags(write=False)
+    return gain
 
 
 def _frequencies(case: Case) -> tuple[float, float]:

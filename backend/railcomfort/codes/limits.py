@@ -135,8 +135,14 @@ def l_over_delta(span: float, speed: float) -> float:
     """
     v_kmh = float(np.clip(speed * 3.6, FIG_A2_3_SPEEDS[0], FIG_A2_3_SPEEDS[-1]))
     length = float(np.clip(span, 0.0, FIG_A2_3_MAX_SPAN))
-    by_speed = [np.interp(length, *np.array(FIG_A2_3[v]).T) for v in FIG_A2_3_SPEEDS]
+    by_speed = [np.interp(length, spans, ratios) for spans, ratios in _figure_a2_3_curves()]
     return float(np.interp(v_kmh, FIG_A2_3_SPEEDS, by_speed))
+
+
+@functools.cache
+def _figure_a2_3_curves() -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """:data:`FIG_A2_3`'s curves as (spans [m], L/δ [-]) arrays, in the order of FIG_A2_3_SPEEDS."""
+    return tuple(tuple(np.array(FIG_A2_3[v], dtype=float).T) for v in FIG_A2_3_SPEEDS)
 
 
 def deflection_limit(

@@ -625,9 +625,8 @@ def evaluate_many(
     values: dict[str, list] = {}
     for index in chosen:
         if index.columns:
-            values[index.name] = np.broadcast_to(
-                np.asarray(index.function(block), dtype=float), (k,)
-            ).tolist()
+            value = np.asarray(index.function(block), dtype=float)  # (k,), or one value for all
+            values[index.name] = value.tolist() if value.shape == (k,) else [float(value)] * k
         else:
             columns = columns or [block.column(j) for j in range(k)]
             values[index.name] = [index.function(c) for c in columns]

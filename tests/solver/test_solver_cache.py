@@ -87,3 +87,22 @@ def test_lead_in_profiles_that_differ_only_between_the_rows_of_the_key_are_not_c
     for got, want in zip(again, first):
         assert np.array_equal(got, want)
     assert np.array_equal(first[0], plain.uv0) and np.array_equal(first[1], plain.vv0)
+
+
+def test_the_runs_of_a_sweep_share_one_read_only_vehicle():
+    """Runs with the same vehicle and passengers (any speed, seed or defect) share one vehicle
+    model, whose arrays cannot be written; other passengers give another."""
+    import numpy as np
+
+    base = rc.presets.get("paper-example")
+    one = build_system(base.updated({"simulation.speed": 40.0}))
+    two = build_system(base.updated({"irregularity.seed": 9, "irregularity.abruptness.depth": 0.001}))
+    assert one.vehicle is two.vehicle
+    for array in (one.vehicle.mass, one.vehicle.contact_stiffness, *one.vehicle.locations.values()):
+        assert not array.flags.writeable
+        with pytest.raises(ValueError):
+            array[...] = 0.0
+    groups = [g.model_dump() for g in base.passengers.groups][:1]
+    other = build_system(base.updated({"passengers.groups": groups}))
+    assert other.vehicle is not one.vehicle and other.vehicle.ndof == one.vehicle.ndof - 2
+    assert np.array_equal(one.vehicle.mass, rc.model.vehicle.build_vehicle(base).mass)

@@ -3,8 +3,9 @@
 A sweep or an ensemble solves many cases on one structure; what depends only on the
 structure (and the time step, or the vehicle at rest) is computed once per process and kept
 on the :class:`~railcomfort.model.structure.StructureModel` (``structure.cache``, which the
-model leaves to the solver). Every entry has a name from :data:`ENTRIES`, with the number of
-keys it keeps (least recently used first out), so what is cached, and how much, is in one place.
+model leaves to the solver); what depends on no structure (the vehicle of a case) is kept on
+:data:`PROCESS`. Every entry has a name from :data:`ENTRIES`, with the number of keys it keeps
+(least recently used first out), so what is cached, and how much, is in one place.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, TypeVar
 
-__all__ = ["ENTRIES", "cached"]
+__all__ = ["ENTRIES", "PROCESS", "cached"]
 
 T = TypeVar("T")
 
@@ -24,8 +25,20 @@ ENTRIES: dict[str, int] = {
     "lead_in": 64,  # the vehicle's state after its lead-in, per vehicle, start and profile before it (seeds of a speed; each keeps its profile, 0.2 MB for 3 s)
     "midspan_flexibility": 1,  # K⁻¹·e_mid per span: the midspan influence lines
     "static_midspan": 32,  # quasi-static midspan deflections along a run, per speed, start, loads and steps
+    "vehicle": 8,  # on PROCESS: the vehicle model (read-only arrays), per vehicle and passengers
 }
 """Entry name → how many keys it keeps."""
+
+
+class _Process:
+    """The holder of the entries that depend on no structure."""
+
+    def __init__(self) -> None:
+        self.cache: dict = {}
+
+
+PROCESS = _Process()
+"""The entries of this process that no structure holds (``cached(PROCESS, "vehicle", ...)``)."""
 
 
 def cached(structure: Any, name: str, key: Hashable, build: Callable[[], T]) -> T:

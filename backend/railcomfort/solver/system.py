@@ -17,7 +17,7 @@ from ..model.case import Case
 from ..model.contact import ContactLaw, HertzContact, LinearContact, hertz_constant
 from ..model.structure import StructureModel, build_structure
 from ..model.vehicle import VehicleModel, build_vehicle
-from .cache import cached
+from .cache import PROCESS, cached
 
 START_MARGIN = 1.0
 """The front wheel starts this far before the bridge (or the evaluation window), the rear one ends
@@ -269,8 +269,22 @@ def lead_in_steps(case: Case) -> int:
     return int(math.ceil(case.simulation.lead_in_time / case.simulation.time_step - 1e-9))
 
 
+def _vehicle(case: Case) -> VehicleModel:
+    """The case's vehicle, built once per vehicle and passengers in this process and shared by
+    the runs of a sweep: its arrays are read-only (building it took 0.2 ms of a run's 1.2 ms build)."""
+
+    def build() -> VehicleModel:
+        vehicle = build_vehicle(case)
+        arrays = [value for value in vars(vehicle).values() if isinstance(value, np.ndarray)]
+        for array in [*arrays, *vehicle.locations.values()]:
+            array.setflags(write=False)
+        return vehicle
+
+    return cached(PROCESS, "vehicle", _vehicle_key(case), build)
+
+
 def build_system(case: Case) -> System:
-    vehicle = build_vehicle(case)
+    vehicle = _vehicle(case)
     offsets = vehicle.contact_offset
     ref0, travel_steps, nsteps, line_end = _geometry(case, offsets)
     structure = build_structure(case, line_end=line_end)

@@ -238,9 +238,55 @@ def test_every_location_history_is_its_vector_times_the_dof_histories():
                 np.testing.assert_array_equal(got, want, err_msg=f"{name}_{quantity}")
             else:
                 np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.max(np.abs(want)), err_msg=name)
-        # the history is the very record the comfort part reads (a row of the motion), not a copy
+        # the history is a row of the motion, not a copy
         assert np.shares_memory(h[f"{name}_acceleration"], motion["acceleration"])
     assert two_dof >= 4  # the front and rear ends of both car bodies
+
+
+@pytest.mark.parametrize("speed", [15.0, 40.0, 85.0])
+def test_the_summary_reads_the_rated_locations_histories_in_their_cars_windows(speed):
+    # result._comfort forms the rated locations' motion over their car's window only
+    # (result._located), not from every location's whole history: a one-DOF location's values
+    # are the history's bit for bit, a car body's end (z ∓ l·φ, a product of other shapes) within
+    # an ulp; the summary of a run with histories and of one without is one
+    from railcomfort.solver.newmark import integrate
+    from railcomfort.solver.result import COMFORT_ROLES, _located, _span, _windows, build_result
+
+    case = rc.presets.get("paper-example").updated(
+        {"vehicle.cars": 2, "track.approach_length": 45.0, "track.exit_length": 45.0,
+         "simulation.speed": speed, "irregularity.abruptness.depth": 0.0007}
+    )  # fmt: skip
+    system = build_system(case)
+    raw = integrate(system)
+    n = raw.steps_done + 1
+    result = build_result(system, raw, [], started=0.0)
+    light = build_result(system, raw, [], started=0.0, histories=False)
+    h, masks = result.histories, _windows(system, n)
+    assert not np.array_equal(masks[0], masks[1])
+    rated = 0
+    for car in (0, 1):
+        names = [
+            name for name in system.vehicle.locations
+            if system.vehicle.roles.get(name) in COMFORT_ROLES and name.startswith("car2.") == (car == 1)
+        ]  # fmt: skip
+        rated += len(names)
+        c, span = np.array([system.vehicle.locations[name] for name in names]), _span(masks[car])
+        for quantity, records, reference in (
+            ("acceleration", raw.av[:n], None), ("displacement", raw.uv[:n], system.uv_ref)
+        ):  # fmt: skip
+            got = _located(c, records, span, reference)
+            for j, name in enumerate(names):
+                want = h[f"{name}_{quantity}"][masks[car]]
+                if np.count_nonzero(c[j]) == 1:
+                    np.testing.assert_array_equal(got[:, j], want, err_msg=f"{name}_{quantity}")
+                else:
+                    ulp = np.spacing(np.abs(want).max())
+                    np.testing.assert_allclose(got[:, j], want, rtol=0, atol=2 * ulp, err_msg=name)
+        for name in names:
+            peak = float(np.max(np.abs(h[f"{name}_acceleration"][masks[car]])))
+            assert result.summary["locations"][name]["max_abs_acceleration"] == pytest.approx(peak, rel=1e-15)
+            assert light.summary["locations"][name] == result.summary["locations"][name], name
+    assert rated == 12
 
 
 def test_a_window_mask_is_read_as_the_slice_it_is():

@@ -242,16 +242,28 @@ def _location_vectors(system: System) -> np.ndarray:
     return np.array(list(ve.locations.values()), dtype=float).reshape(len(ve.locations), ve.ndof)
 
 
-def _motion(system: System, raw: Raw, n: int, velocity: bool = True) -> dict[str, np.ndarray]:
-    """Every location's displacement (from its static position), velocity (when asked for) and
-    acceleration, one row per location in the order of ``vehicle.locations``: the locations'
-    vectors times the DOF records, one product per quantity (the kernel records one step per row;
-    a one-DOF location's row is that DOF's record, bit for bit)."""
+def _motion(system: System, raw: Raw, n: int) -> dict[str, np.ndarray]:
+    """Every location's displacement (from its static position), velocity and acceleration, one
+    row per location in the order of ``vehicle.locations``: the locations' vectors times the DOF
+    records, one product per quantity (the kernel records one step per row; a one-DOF
+    location's row is that DOF's record, bit for bit)."""
     c = _location_vectors(system)
-    records = {"displacement": raw.uv[:n] - system.uv_ref, "acceleration": raw.av[:n]}
-    if velocity:
-        records["velocity"] = raw.vv[:n]
+    records = {"displacement": raw.uv[:n] - system.uv_ref, "velocity": raw.vv[:n], "acceleration": raw.av[:n]}
     return {quantity: c @ q.T for quantity, q in records.items()}
+
+
+def _located(
+    c: np.ndarray, records: np.ndarray, span: slice | np.ndarray, reference: np.ndarray | None = None
+) -> np.ndarray:
+    """The motion of the locations with vectors ``c`` (one row each) over the window ``span`` of
+    the DOF ``records`` (one step per row; less ``reference``, the static state, for
+    displacements): a column-major (samples, locations) block, as the comfort block keeps it.
+    The same product as :func:`_motion`'s over the window's rows only, without forming every
+    location over the whole run: a one-DOF location's values are its history's there, bit for
+    bit; a combination of DOFs (a car body's end) may differ from its history by an ulp (the
+    linear algebra library may sum in another order for another number of rows; tested)."""
+    rows = records[span] if reference is None else records[span] - reference
+    return (c @ rows.T).T
 
 
 def _car_of(system: System, name: str) -> int:
@@ -263,9 +275,7 @@ COMFORT_ROLES = ("car_body", "passenger")
 """The vehicle locations whose comfort is rated (``VehicleModel.roles``)."""
 
 
-def _comfort(
-    system: System, raw: Raw, n: int, masks: list[np.ndarray], motion: dict[str, np.ndarray]
-) -> tuple[dict[str, dict], list[dict]]:
+def _comfort(system: System, raw: Raw, n: int, masks: list[np.ndarray]) -> tuple[dict[str, dict], list[dict]]:
     """Every car-body and passenger location's comfort summary over its car's window, and every
     car's carriage profile (``{"car": k, ...}``, k = 1 the first car).
 
@@ -294,10 +304,11 @@ def _comfort(
         span = _span(masks[k])
         basis = comfort.Signals(_window(raw.av[:n].T, dofs, span), system.dt)
         if rated:
+            c = vectors[rated]
             values = comfort.evaluate_many(
-                _window(motion["acceleration"], rated, span),
+                _located(c, raw.av[:n], span),
                 system.dt,
-                displacement=_window(motion["displacement"], rated, span),
+                displacement=_located(c, raw.uv[:n], span, system.uv_ref),
                 sperling_method=method,
                 basis=(basis, vectors[rated][:, dofs].T),
             )
@@ -395,13 +406,13 @@ def build_result(
 ) -> Result:
     """Histories and summary of a finished integration; ``started`` is the run's ``perf_counter()``
     start. ``histories=False``: the summary only (the same), the Result's histories empty, and
-    the histories that the summary does not read never formed (velocities, contact records)."""
+    the histories that the summary does not read never formed (velocities, contact records, the
+    locations' motion outside the rated locations' windows)."""
     case, ve, st = system.case, system.vehicle, system.structure
     n = raw.steps_done + 1
     dt = system.dt
-    motion = _motion(system, raw, n, velocity=histories)
     if histories:
-        h = _histories(system, raw, n, motion)
+        h = _histories(system, raw, n, _motion(system, raw, n))
     else:
         h = {"time": np.arange(n) * dt, **_bridge_histories(system, raw, n)}
     t = h["time"]
@@ -412,7 +423,7 @@ def build_result(
         *comfort.short_record_warnings(window_seconds, case.evaluation.window),
         *_block_warnings(window_seconds, case.evaluation.window),
     ]
-    locations, carriages = _comfort(system, raw, n, masks, motion)
+    locations, carriages = _comfort(system, raw, n, masks)
     summary = {
         "status": "succeeded",
         "locations": locations,

@@ -161,7 +161,7 @@ class Signals:
         the weighting named ``name`` [m²/s⁴]. Records combined from a basis, X = B·c, take it as
         the quadratic form cᵀ·G·c of the basis's matrix G = Re(Bᴴ·diag(w)·B) (m × m, computed
         once per weighting and shared by every block combined from the basis): their own
-        spectra are never formed (a carriage's 21 seats from 4 DOFs' spectra)."""
+        spectra are never formed (a carriage's 21 seats from its basis's 5 DOFs in the paper example)."""
         if self._basis is None:
             return line_power(self.spectrum, lines, weights)
         basis, c = self._basis

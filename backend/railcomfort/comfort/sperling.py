@@ -22,9 +22,9 @@ __all__ = [
     "one_sided_amplitude",
     "one_sided_psd",
     "sperling",
+    "sperling_filter_from_power",
     "sperling_filter_weighting",
     "sperling_frequency_factor",
-    "sperling_filter_from_power",
     "sperling_from_spectrum",
 ]
 

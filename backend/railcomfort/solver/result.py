@@ -310,7 +310,7 @@ def _comfort(system: System, raw: Raw, n: int, masks: list[np.ndarray]) -> tuple
                 system.dt,
                 displacement=_located(c, raw.uv[:n], span, system.uv_ref),
                 sperling_method=method,
-                basis=(basis, vectors[rated][:, dofs].T),
+                basis=(basis, c[:, dofs].T),
             )
             found.update(zip((names[i] for i in rated), values))
         if seats is not None:

@@ -349,22 +349,14 @@ def _lead_in_cached(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, la
         sim.time_step, sim.newmark_gamma, sim.newmark_beta,
         r_lead.shape, _sample_rows(r_lead).tobytes(),
     )  # fmt: skip
-    profile, state = cached(
-        structure,
-        "lead_in",
-        key,
-        lambda: (r_lead.copy(), _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law)),
-    )
+
+    def run() -> tuple[np.ndarray, tuple]:
+        return r_lead.copy(), _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law)
+
+    profile, state = cached(structure, "lead_in", key, run)
     if not np.array_equal(profile, r_lead):  # profiles that agree at the sampled rows only
-        profile, state = cached(
-            structure,
-            "lead_in",
-            (*key, hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest()),
-            lambda: (
-                r_lead.copy(),
-                _run_lead_in(case, vehicle, structure, x0, us0, uv_ref, p_ref, r_lead, law),
-            ),
-        )
+        digest = hashlib.blake2b(np.ascontiguousarray(r_lead).tobytes(), digest_size=16).digest()
+        profile, state = cached(structure, "lead_in", (*key, digest), run)
     return tuple(a.copy() for a in state)
 
 

@@ -276,3 +276,16 @@ def test_a_batch_takes_no_more_runs_than_the_memory_of_their_histories_allows(
     assert [r.status for r in rows] == ["succeeded"] * 3 + ["queued"] * 2
     # the others went back as they were: their own jobs claim them as first attempts
     assert [r.attempt for r in rows[3:]] == [0, 0] and all(r.worker is None for r in rows[3:])
+
+
+def test_a_batch_fails_an_invalid_point_alone_and_solves_the_others(env: tuple[Database, Settings]) -> None:
+    # a stored case that no longer validates (a schema changed under a queued sweep, say) fails
+    # its own run, with the field named, and the batch's other points are solved
+    db, settings = env
+    case = presets.get("moving-force-benchmark").model_dump(mode="json")
+    bad = {**case, "simulation": {**case["simulation"], "speed": -5.0}}
+    ids = _sweep(db, [case, bad, case], [20.0] * 3)
+    assert execute_run(ids[0], settings.db_url, str(settings.data_path), 16) == "succeeded"
+    rows = [repo.run_detail(db, i) for i in ids]
+    assert [r.status for r in rows] == ["succeeded", "failed", "succeeded"]
+    assert "speed" in rows[1].error and len({r.worker for r in rows}) == 1

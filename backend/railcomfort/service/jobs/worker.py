@@ -73,6 +73,10 @@ def init_process(log_level: str = "INFO") -> None:
     warm_up()
 
 
+_Claimed = tuple[str, repo.Claim, Any]
+"""A claimed run of a batch: its id, its claim and its validated Case (or the validation's error)."""
+
+
 class _BatchMonitor(threading.Thread):
     """The heartbeat and progress of the runs of a batch, in one transaction every
     ``MONITOR_INTERVAL`` seconds; cancels a run's solve as soon as its row says it is no longer
@@ -158,14 +162,12 @@ def execute_run(
         attempt = claim.attempt
         if claim.sweep_id is not None and attempt == 1 and batch > 1:
             speed = (claim.sweep_key or {}).get("speed")
-            mates = _within(
-                db,
-                claim,
-                repo.claim_siblings(db, claim.sweep_id, worker_name(), batch - 1, speed),
-                batch_memory,
-            )
-            if mates:
-                return _solve_batch(db, [(run_id, claim), *mates], Path(data_dir))
+            siblings = repo.claim_siblings(db, claim.sweep_id, worker_name(), batch - 1, speed)
+            if siblings:
+                own = (run_id, claim, _validated(claim.case))
+                mates = _within(db, own, [(rid, c, _validated(c.case)) for rid, c in siblings], batch_memory)
+                if mates:
+                    return _solve_batch(db, [own, *mates], Path(data_dir))
         log.info("run %s: attempt %d started", run_id, attempt)
         monitor = _Monitor(db, run_id, attempt)
         monitor.start()
@@ -210,49 +212,52 @@ def _solve_and_store(
     return _outcome(db, run_id, attempt, case, result, wall, data_dir)
 
 
-def _within(
-    db: Database, own: repo.Claim, mates: list[tuple[str, repo.Claim]], budget: float
-) -> list[tuple[str, repo.Claim]]:
+def _validated(case: dict) -> Any:
+    """The run's Case, or the exception its validation raised (the run then fails in the batch,
+    as it would alone); each claimed case of a batch is validated once."""
+    from railcomfort import Case
+
+    try:
+        return Case.model_validate(case)
+    except Exception as exc:  # noqa: BLE001 - this run's own fault: the others go on
+        return exc
+
+
+def _within(db: Database, own: _Claimed, mates: list[_Claimed], budget: float) -> list[_Claimed]:
     """The claimed siblings whose histories' estimated memory, with the run's own, fits in
     ``budget`` [bytes], in claim order; the others are released to the queue as they were."""
-    from pydantic import ValidationError
-
-    from railcomfort import Case
     from railcomfort.solver.system import estimate
 
-    def memory(case: dict) -> float:
-        try:
-            return storage.histories_memory(estimate(Case.model_validate(case)))
-        except ValidationError:  # an invalid case fails in the batch, as it would alone
-            return 0.0
+    def memory(case: Any) -> float:  # an invalid case (an exception) takes none
+        return 0.0 if isinstance(case, Exception) else storage.histories_memory(estimate(case))
 
-    used, kept = memory(own.case), []
-    for run_id, claim in mates:
-        need = memory(claim.case)
+    used, kept = memory(own[2]), []
+    for mate in mates:
+        run_id, claim, case = mate
+        need = memory(case)
         if used + need <= budget:
             used += need
-            kept.append((run_id, claim))
+            kept.append(mate)
         else:
             repo.release(db, run_id, claim.attempt)
     return kept
 
 
-def _solve_batch(db: Database, claims: list[tuple[str, repo.Claim]], data_dir: Path) -> str:
+def _solve_batch(db: Database, claims: list[_Claimed], data_dir: Path) -> str:
     """Solve the claimed runs of a sweep together (``simulate_many``: lockstep batches of the runs
     that share a structure and a time step, the same results as one by one) and record each
     outcome as its run ends; returns the status of the first."""
-    from railcomfort import Case
     from railcomfort.solver import SolveControl, simulate_many
 
     statuses: dict[str, str] = {}
     cases, runs = [], []
-    for run_id, claim in claims:
-        try:
-            cases.append(Case.model_validate(claim.case))
-            runs.append((run_id, claim.attempt))
-        except Exception as exc:  # noqa: BLE001 - this run's own fault: the others go on
-            repo.finish(db, run_id, claim.attempt, "failed", error=_describe(exc))
+    for run_id, claim, case in claims:
+        if isinstance(case, Exception):
+            repo.finish(db, run_id, claim.attempt, "failed", error=_describe(case))
             statuses[run_id] = "failed"
+        else:
+            cases.append(case)
+            runs.append((run_id, claim.attempt))
     log.info("runs %s: a batch of %d started", ", ".join(r for r, _ in runs), len(runs))
     controls = [SolveControl() for _ in runs]
     monitor = _BatchMonitor(db, {rid: (attempt, ctl) for (rid, attempt), ctl in zip(runs, controls)})

@@ -106,3 +106,43 @@ def test_the_runs_of_a_sweep_share_one_read_only_vehicle():
     other = build_system(base.updated({"passengers.groups": groups}))
     assert other.vehicle is not one.vehicle and other.vehicle.ndof == one.vehicle.ndof - 2
     assert np.array_equal(one.vehicle.mass, rc.model.vehicle.build_vehicle(base).mass)
+
+
+def test_a_key_evicted_by_another_thread_while_it_is_looked_up_is_a_value_or_a_miss():
+    """A Dask worker runs chunks in threads that share a structure's cache: another thread's
+    insertion may evict a key at any moment of this thread's lookup. The lookup then gives the
+    value it read, or builds it again (a miss); never a KeyError out of a run."""
+    from collections import OrderedDict
+
+    class Evicting(OrderedDict):
+        """An entry that loses a key the moment it is found, as if another thread evicted it."""
+
+        def _evict_after(self, found, key):
+            if found:
+                super().pop(key, None)
+
+        def __contains__(self, key):
+            found = super().__contains__(key)
+            self._evict_after(found, key)
+            return found
+
+        def __getitem__(self, key):
+            value = super().__getitem__(key)
+            self._evict_after(True, key)
+            return value
+
+        def get(self, key, default=None):
+            found = super().__contains__(key)
+            value = super().get(key, default)
+            self._evict_after(found, key)
+            return value
+
+    class Holder:
+        cache: dict = {}
+
+    holder = Holder()
+    holder.cache = {"factor": Evicting()}
+    builds = []
+    for _ in range(4):
+        assert cached(holder, "factor", "k", lambda: builds.append(1) or 42) == 42
+    assert len(builds) == 2  # found (and evicted at once) every second lookup, built the others

@@ -17,6 +17,7 @@ from typing import Any, TypeVar
 __all__ = ["ENTRIES", "PROCESS", "cached"]
 
 T = TypeVar("T")
+_MISSING: Any = object()
 
 ENTRIES: dict[str, int] = {
     "factor": 8,  # banded LDLᵀ of K̂ and the band forms of M and C, per (a0, a1)
@@ -46,9 +47,16 @@ def cached(structure: Any, name: str, key: Hashable, build: Callable[[], T]) -> 
     if name not in ENTRIES:
         raise KeyError(f"unknown solver cache entry {name!r}; entries: {', '.join(ENTRIES)}")
     entry = structure.cache.setdefault(name, OrderedDict())
-    if key in entry:
-        entry.move_to_end(key)
-        return entry[key]
+    # no lock: a Dask worker's threads share a structure's entries, and another thread's insertion
+    # may evict a key at any moment; one read (atomic under the GIL) takes the value or misses,
+    # and a key evicted after it was read keeps the value read
+    value = entry.get(key, _MISSING)
+    if value is not _MISSING:
+        try:
+            entry.move_to_end(key)
+        except KeyError:
+            pass
+        return value
     value = build()
     entry[key] = value
     while len(entry) > ENTRIES[name]:

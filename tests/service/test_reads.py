@@ -21,6 +21,7 @@ from railcomfort.service.settings import Settings
 from railcomfort.service.store import repository as repo
 from railcomfort.service.store.db import Database
 from railcomfort.service.store.readcache import LIST_STALE
+from railcomfort.study import TABLE_INDICES
 
 from .helpers import FAST, SLOW, Factory, RecordingExecutor
 
@@ -231,3 +232,76 @@ def test_indices_are_the_registry(client: TestClient) -> None:
     assert body["count"] == len(expected) and body["data"] == expected
     names = {i["name"] for i in body["data"]}
     assert {"sperling", "max_abs_acceleration", "iso2631_wk_rms"} <= names
+
+
+def _point_finishes(db: Database, run_id: str, value: float) -> None:
+    """What a worker writes for a sweep point: claim, a heartbeat, the summary the table reads."""
+    claim = repo.claim(db, run_id, "elsewhere:1")
+    assert claim is not None
+    assert repo.heartbeat(db, run_id, claim.attempt, 0.5)
+    summary = {"locations": {"car_body": dict.fromkeys(TABLE_INDICES, value)}}
+    assert repo.finish(db, run_id, claim.attempt, "succeeded", summary=summary)
+
+
+def test_a_followed_sweep_is_not_rebuilt_at_every_change(client: TestClient, monkeypatch) -> None:
+    """A dashboard follows a sweep by reading it again whenever a point finishes: the answer (every
+    point, the table over the realisations) was rebuilt at every read, 0.45 s for 864 points, which
+    took a core from the workers (an 864-point sweep 92 s watched against 46 s unwatched). While
+    points are active, an answer is now served for a while whatever changed; the final answer is
+    current at once and the same as a fresh build."""
+    import railcomfort.service.api.routers.sweeps as sweeps_router
+    import railcomfort.service.store.readcache as readcache
+
+    builds = []
+    table = sweeps_router.sweep_table
+    monkeypatch.setattr(sweeps_router, "sweep_table", lambda *a, **k: builds.append(1) or table(*a, **k))
+    monkeypatch.setattr(readcache, "SWEEP_STALE", 60.0)  # an active sweep's answer serves for 60 s
+    db: Database = client.app.state.db
+    body = {"preset": "sprung-mass-benchmark", "speeds": [10, 20], "samples": 3}
+    sweep_id = client.post("/api/sweeps", json=body).json()["id"]
+    builds.clear()  # the answer to the POST is built for it
+    first = client.get(f"/api/sweeps/{sweep_id}").json()
+    assert first["status"] == "queued" and len(builds) == 1
+    children = repo.sweep_children(db, sweep_id, with_summaries=False)
+    values = {}
+    for n, child in enumerate(children[:-1]):
+        values[child.id] = 0.1 * (n + 1)
+        _point_finishes(db, child.id, values[child.id])
+        assert client.get(f"/api/sweeps/{sweep_id}").json() == first  # within the 60 s: as it was
+    assert len(builds) == 1
+    values[children[-1].id] = 0.7
+    _point_finishes(db, children[-1].id, 0.7)  # the last point: the sweep is final, shown at once
+    final = client.get(f"/api/sweeps/{sweep_id}").json()
+    assert final["status"] == "succeeded" and len(builds) == 2
+    assert client.get(f"/api/sweeps/{sweep_id}").json() == final and len(builds) == 2  # unchanged: cached
+    by_speed = {10.0: [], 20.0: []}
+    for child in children:
+        by_speed[child.key["speed"]].append(values[child.id])
+    curve = final["curves"][0]
+    assert curve["max_abs_acceleration"] == pytest.approx([np.mean(by_speed[10.0]), np.mean(by_speed[20.0])])
+    assert curve["n"] == [3, 3]
+    fresh = sweeps_router._public(db, repo.get_sweep(db, sweep_id)).model_dump(mode="json")
+    assert final == fresh
+
+
+def test_an_active_sweeps_answer_is_served_for_a_fifth_of_its_build_time_per_second(monkeypatch) -> None:
+    """The bound of ``recent_sweep``: max(SWEEP_STALE, build seconds / SWEEP_REBUILD_SHARE)."""
+    import railcomfort.service.store.readcache as readcache
+
+    now = [1000.0]
+    monkeypatch.setattr(readcache.time, "monotonic", lambda: now[0])
+    reads = readcache.ReadCache()
+    reads.put_sweep("quick", ("v", 1), 0.01, b"quick")  # built in 10 ms: served for SWEEP_STALE
+    reads.put_sweep("slow", ("v", 1), 1.0, b"slow")  # built in 1 s: served for 1 / SHARE = 5 s
+    assert readcache.SWEEP_REBUILD_SHARE == 0.2 and readcache.SWEEP_STALE == 1.0
+    assert reads.sweep("quick", ("v", 1)) == b"quick" and reads.sweep("quick", ("v", 2)) is None
+    now[0] += 0.9
+    assert reads.recent_sweep("quick") == b"quick" and reads.recent_sweep("slow") == b"slow"
+    now[0] += 0.2
+    assert reads.recent_sweep("quick") is None and reads.recent_sweep("slow") == b"slow"
+    now[0] += 3.8
+    assert reads.recent_sweep("slow") == b"slow"
+    now[0] += 0.2
+    assert reads.recent_sweep("slow") is None
+    reads.forget_sweep("slow")
+    assert reads.sweep("slow", ("v", 1)) is None

@@ -21,6 +21,16 @@ progress five times a second, a list is built a few times a second, not once per
 
 A run's case never changes after it is written, so its case (without the measured profile, see
 :func:`case_view`) is read once per run, not once per version.
+
+A sweep (``GET /api/sweeps/{id}``: every point and the table over the realisations) is checked
+against ``(stopped_at, runs, active runs, max(updated_at))`` of the sweep and its runs. Its
+answer costs far more (0.45 s for 864 points: every summary read and the statistics of every
+curve), and while its points run the version changes several times a second; a dashboard that
+reads the sweep again whenever a point finishes would then rebuild it back to back, taking a
+core from the workers. So while any of its runs is active, a sweep's answer is served, whatever
+changed, until it is ``max(SWEEP_STALE, build time / SWEEP_REBUILD_SHARE)`` old: the rebuilds of
+a followed sweep take at most that share of the web process. A final sweep's answer is current
+at once (rebuilt when its version changes, then cached until the next change).
 """
 
 from __future__ import annotations
@@ -37,6 +47,8 @@ import anyio
 
 LIST_TTL = 1.0  # [s]
 LIST_STALE = 0.5  # [s]
+SWEEP_STALE = 1.0  # [s]: how long an active sweep's answer is served at least, whatever changed
+SWEEP_REBUILD_SHARE = 0.2  # [-]: the most of the web process's time a followed sweep's rebuilds take
 
 
 def case_view(case: Any) -> tuple[Any, list[str]]:
@@ -77,11 +89,12 @@ class _LRU:
 class ReadCache:
     """Thread-safe; one per app (``app.state.reads``)."""
 
-    def __init__(self, runs: int = 4096, cases: int = 512, lists: int = 256) -> None:
+    def __init__(self, runs: int = 4096, cases: int = 512, lists: int = 256, sweeps: int = 16) -> None:
         self._lock = threading.Lock()
         self._runs = _LRU(runs)  # (run id, variant) -> (version, bytes)
         self._cases = _LRU(cases)  # run id -> (case view, omitted paths)
         self._lists = _LRU(lists)  # query -> (version, monotonic time, bytes)
+        self._sweeps = _LRU(sweeps)  # sweep id -> (version, monotonic time built, build seconds, bytes)
         self.hits = self.misses = 0
         self._building: dict[Any, asyncio.Future] = {}  # touched from the event loop only
         self._gzip = _LRU(runs)  # key -> (the body it compresses, gzip bytes)
@@ -132,6 +145,36 @@ class ReadCache:
     def put_listing(self, query: str, version: Any, body: bytes) -> None:
         with self._lock:
             self._lists.put(query, (version, time.monotonic(), body))
+
+    def sweep(self, sweep_id: str, version: Any) -> bytes | None:
+        """The cached answer of the sweep at this version, or None."""
+        with self._lock:
+            entry = self._sweeps.get(sweep_id)
+            if entry is not None and entry[0] == version:
+                self.hits += 1
+                return entry[3]
+            self.misses += 1
+            return None
+
+    def recent_sweep(self, sweep_id: str) -> bytes | None:
+        """The cached answer of an active sweep, whatever its version, while it is younger than
+        ``max(SWEEP_STALE, build seconds / SWEEP_REBUILD_SHARE)``; else None."""
+        now = time.monotonic()
+        with self._lock:
+            entry = self._sweeps.get(sweep_id)
+            if entry is not None and now - entry[1] < max(SWEEP_STALE, entry[2] / SWEEP_REBUILD_SHARE):
+                return entry[3]
+            return None
+
+    def put_sweep(self, sweep_id: str, version: Any, seconds: float, body: bytes) -> None:
+        """Keep a sweep's answer at ``version``, built in ``seconds``."""
+        with self._lock:
+            self._sweeps.put(sweep_id, (version, time.monotonic(), seconds, body))
+
+    def forget_sweep(self, sweep_id: str) -> None:
+        """Drop a sweep's cached answer (the web process has just changed or deleted it)."""
+        with self._lock:
+            self._sweeps.pop(sweep_id)
 
     def invalidate_lists(self) -> None:
         """Drop every cached list (the web process has just changed the runs table)."""

@@ -20,6 +20,7 @@ from datetime import datetime, timedelta
 from typing import Any
 
 from sqlalchemy import String, bindparam, cast, delete, func, or_, select, update
+from sqlalchemy import case as sql_case
 
 from .db import ACTIVE, Database, RunRow, SweepRow, utcnow
 
@@ -604,6 +605,24 @@ def sweep_progress(children: Iterable[SweepChild]) -> SweepProgress:
     """The progress of :func:`sweep_children` (a run shared by identical grid points counts once)."""
     runs = {c.id: c for c in children}
     return _tally((c.status, 1, c.progress) for c in runs.values())
+
+
+def sweep_version(db: Database, sweep_id: str) -> tuple[Any, ...] | None:
+    """(stopped_at, number of runs, active runs, newest updated_at of its runs) of a sweep, or None
+    (no such sweep): changes with every write of the sweep or of any of its runs (indexed by
+    ``ix_runs_sweep``); the sweep is final when no run is active."""
+    with db.engine.connect() as conn:
+        row = conn.execute(select(SweepRow.stopped_at).where(SweepRow.id == sweep_id)).first()
+        if row is None:
+            return None
+        runs = conn.execute(
+            select(
+                func.count(),
+                func.sum(sql_case((RunRow.status.in_(ACTIVE), 1), else_=0)),
+                func.max(RunRow.updated_at),
+            ).where(RunRow.sweep_id == sweep_id)
+        ).first()
+    return (row[0], int(runs[0] or 0), int(runs[1] or 0), runs[2])
 
 
 def sweep_status_counts(db: Database, sweep_ids: Iterable[str]) -> dict[str, SweepProgress]:

@@ -1,4 +1,5 @@
-"""What the resource routers share: ids, the documented error answers, submitting and discarding runs."""
+"""What the resource routers share: ids, the documented error answers, submitting and discarding runs,
+short database reads and cached answers."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from fastapi import HTTPException, Response
+import anyio
+from fastapi import HTTPException, Request, Response
 
 from ...jobs.dispatcher import Dispatcher
 from ...store import repository as repo
@@ -108,3 +110,30 @@ def discard(run_ids: Sequence[str], data_dir: Path, reads: ReadCache, notifier: 
         reads.forget(run_id)
         notifier.notify(run_id)
         storage.remove_run(data_dir, run_id)
+
+
+async def in_db(db: Database, fn: Callable[[], Any]) -> Any:
+    """``fn()`` (a short indexed read): inline on SQLite, whose WAL readers never wait for a writer,
+    in a worker thread on PostgreSQL (a network round trip)."""
+    if db.backend == "sqlite":
+        return fn()
+    return await anyio.to_thread.run_sync(fn)
+
+
+def json_bytes(body: bytes, status_code: int = 200) -> Response:
+    return Response(content=body, status_code=status_code, media_type="application/json")
+
+
+GZIP_MIN = 2048  # [bytes], as the GZip middleware
+
+
+def cached_answer(request: Request, reads: ReadCache, key: Any, body: bytes) -> Response:
+    """A cached JSON body, gzip-compressed once per body when the client accepts it (the GZip
+    middleware passes an encoded answer through)."""
+    if len(body) >= GZIP_MIN and "gzip" in request.headers.get("accept-encoding", ""):
+        return Response(
+            content=reads.gzipped(key, body),
+            media_type="application/json",
+            headers={"Content-Encoding": "gzip", "Vary": "Accept-Encoding"},
+        )
+    return json_bytes(body)

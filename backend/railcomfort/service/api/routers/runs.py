@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
-import anyio
 from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.responses import HTMLResponse, JSONResponse, StreamingResponse
 
@@ -33,7 +32,19 @@ from ..schemas import (
     Status,
     TooLargePublic,
 )
-from .common import AUTH, ID, INVALID, discard, named_preset, not_found, not_found_doc, queue_run
+from .common import (
+    AUTH,
+    ID,
+    INVALID,
+    cached_answer,
+    discard,
+    in_db,
+    json_bytes,
+    named_preset,
+    not_found,
+    not_found_doc,
+    queue_run,
+)
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 
@@ -128,33 +139,6 @@ def run_body(db: Database, reads: ReadCache, run_id: str, include_case: bool) ->
     if len(body) <= MAX_CACHED_BODY:
         reads.put_run((run_id, "case" if include_case else ""), version, body)
     return version, body
-
-
-async def in_db(db: Database, fn: Callable[[], Any]) -> Any:
-    """``fn()`` (a short indexed read): inline on SQLite, whose WAL readers never wait for a writer,
-    in a worker thread on PostgreSQL (a network round trip)."""
-    if db.backend == "sqlite":
-        return fn()
-    return await anyio.to_thread.run_sync(fn)
-
-
-def json_bytes(body: bytes, status_code: int = 200) -> Response:
-    return Response(content=body, status_code=status_code, media_type="application/json")
-
-
-GZIP_MIN = 2048  # [bytes], as the GZip middleware
-
-
-def cached_answer(request: Request, reads: ReadCache, key: Any, body: bytes) -> Response:
-    """A cached JSON body, gzip-compressed once per body when the client accepts it (the GZip
-    middleware passes an encoded answer through)."""
-    if len(body) >= GZIP_MIN and "gzip" in request.headers.get("accept-encoding", ""):
-        return Response(
-            content=reads.gzipped(key, body),
-            media_type="application/json",
-            headers={"Content-Encoding": "gzip", "Vary": "Accept-Encoding"},
-        )
-    return json_bytes(body)
 
 
 @router.post(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Request, Response
@@ -33,7 +34,18 @@ from ..schemas import (
     TooLargePublic,
     sweep_axes,
 )
-from .common import AUTH, ID, INVALID, discard, named_preset, not_found, not_found_doc, queue_sweep
+from .common import (
+    AUTH,
+    ID,
+    INVALID,
+    cached_answer,
+    discard,
+    in_db,
+    named_preset,
+    not_found,
+    not_found_doc,
+    queue_sweep,
+)
 
 router = APIRouter(prefix="/sweeps", tags=["sweeps"])
 
@@ -362,9 +374,27 @@ def list_sweeps(
 
 
 @router.get("/{sweep_id}", response_model=SweepPublic, responses=NOT_FOUND)
-def get_sweep(sweep_id: str, db: DbDep) -> SweepPublic:
-    """A sweep: done/total, child runs, and the sweep table so far."""
-    return _public(db, load(db, sweep_id))
+async def get_sweep(sweep_id: str, request: Request, db: DbDep, reads: ReadsDep) -> Response:
+    """A sweep: done/total, child runs, and the sweep table so far. While points are active the
+    answer may be up to a second old (longer for a sweep whose answer takes long to build: its
+    rebuilds take at most a fifth of the server's time); once no point is active it is current."""
+    version = await in_db(db, lambda: repo.sweep_version(db, sweep_id)) if ID.match(sweep_id) else None
+    if version is None:
+        raise not_found("sweep", sweep_id)
+    body = reads.sweep(sweep_id, version)
+    if body is None:
+
+        def build() -> bytes:
+            t0 = time.perf_counter()
+            out = _public(db, load(db, sweep_id)).model_dump_json().encode()
+            reads.put_sweep(sweep_id, version, time.perf_counter() - t0, out)
+            return out
+
+        active = version[2] > 0
+        body = reads.recent_sweep(sweep_id) if active else None
+        if body is None:
+            body = await reads.shared_build(("sweep", sweep_id, version), build)
+    return cached_answer(request, reads, ("sweep", sweep_id), body)
 
 
 @router.post(
@@ -380,6 +410,7 @@ def cancel_sweep(sweep_id: str, db: DbDep, reads: ReadsDep, notifier: NotifierDe
     if not repo.stop_sweep(db, sweep_id):
         raise not_found("sweep", sweep_id)
     reads.invalidate_lists()
+    reads.forget_sweep(sweep_id)
     notifier.notify(sweep_id)
     return _public(db, load(db, sweep_id))
 
@@ -477,6 +508,7 @@ def delete_sweep(
     ids = repo.delete_sweep(db, sweep_id)
     if ids is None:
         raise not_found("sweep", sweep_id)
+    reads.forget_sweep(sweep_id)
     discard(ids, settings.data_path, reads, notifier)
     return Response(status_code=204)
 

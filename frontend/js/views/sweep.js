@@ -133,6 +133,7 @@ export function sweepView(root, route) {
   let closeFollow = null; // the sweep's SSE stream while it runs
   let fetching = false; // a GET of the sweep in flight (pushes arriving meanwhile coalesce into one more)
   let again = false;
+  let shown = null; // what the drawn answer showed: an answer the server served again is not drawn again
   const status = statusWidget();
   const counts = h("span.small", { "data-testid": "sweep-count" });
   const depthSel = h("select", { id: "sweep-depth", "data-testid": "sweep-depth" });
@@ -485,9 +486,15 @@ export function sweepView(root, route) {
       document.getElementById("sweep-meta").textContent = `created ${when(sweep.created_at)}${sweep.stopped ? " · stopped by request; the finished points are kept" : ""}`;
       if (previous !== sweep.status) renderActions();
       clear(message);
-      draw();
-      bindClicks();
-      drawRuns();
+      // the server serves a running sweep's answer again for a while (its rebuilds are bounded):
+      // the same answer is not drawn again (a large sweep's plots take the browser a while)
+      const seen = JSON.stringify([sweep.status, sweep.progress, sweepCounts(sweep), sweep.stopped]);
+      if (seen !== shown) {
+        shown = seen;
+        draw();
+        bindClicks();
+        drawRuns();
+      }
       if (api.isActive(sweep.status)) {
         // the push says when a point finishes; a slow read-back every 5 s only as a safety net
         if (!closeFollow && typeof EventSource !== "undefined") closeFollow = api.followSweep(id, { onState: refresh, onEnd: () => ((closeFollow = null), refresh()) });

@@ -125,3 +125,22 @@ def test_interval_quantiles_equal_scipy_stats():
             int(high[0]) if high.size and int(high[0]) < n else None,
         )
         assert _quantile_ranks(n, 0.95) == expect
+
+
+def test_many_cells_at_once_are_each_cells_statistics_to_the_last_bit():
+    """describe_many / paired_differences (the sweep table's: one reduction per length of list)
+    give exactly what describe / paired_difference give cell by cell, for lists of every length
+    with unfinished (None) and non-finite realisations left out."""
+    from railcomfort.study.statistics import describe_many, paired_differences
+
+    rng = np.random.default_rng(7)
+    lists = []
+    for n in [0, 1, 2, 3, 7, 8, 9, 16, 17, 30, 59, 64, 100] * 3:
+        x = list(rng.lognormal(0.0, 0.6, n) * 10.0 ** rng.integers(-3, 3))
+        if n > 4:
+            x[1] = None
+            x[3] = float("nan") if n % 2 else float("inf")
+        lists.append(x)
+    assert describe_many(lists) == [describe(x) for x in lists]
+    pairs = [(dict(enumerate(a)), dict(enumerate(reversed(b)))) for a, b in zip(lists, lists[1:] + lists[:1])]
+    assert paired_differences(pairs) == [paired_difference(t, r) for t, r in pairs]

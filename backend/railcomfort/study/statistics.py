@@ -34,7 +34,9 @@ __all__ = [
     "WORST_LOCATION_STATISTIC",
     "convergence",
     "describe",
+    "describe_many",
     "paired_difference",
+    "paired_differences",
     "p95_interval",
 ]
 
@@ -144,6 +146,96 @@ def describe(values: Sequence[float]) -> dict[str, float | int | None]:
     }
 
 
+def _groups(rows: list[np.ndarray]) -> dict[int, list[int]]:
+    """The indices of ``rows`` by their length."""
+    by: dict[int, list[int]] = {}
+    for j, a in enumerate(rows):
+        by.setdefault(int(a.size), []).append(j)
+    return by
+
+
+def _location_many(rows: list[np.ndarray]) -> list[dict[str, float | int | None]]:
+    """:func:`_location` of each of ``rows`` (filtered values), the rows of one length reduced
+    together: numpy reduces each row of a block as it reduces that row alone (the same pairwise
+    sums), so every value is the one-row value to the last bit (tested)."""
+    out: list[dict[str, float | int | None]] = [{}] * len(rows)
+    for n, members in _groups(rows).items():
+        if n <= 1:
+            for j in members:
+                out[j] = _location(rows[j])
+            continue
+        block = np.stack([rows[j] for j in members])
+        means, stds = np.mean(block, axis=1), np.std(block, ddof=1, axis=1)
+        factor = _t_quantile(n - 1)
+        root = math.sqrt(n)
+        for j, mean, std in zip(members, means.tolist(), stds.tolist()):
+            half = factor * std / root
+            out[j] = {"n": n, "mean": mean, "std": std, "ci_low": mean - half, "ci_high": mean + half}
+    return out
+
+
+def describe_many(value_lists: Sequence[Sequence[float]]) -> list[dict[str, float | int | None]]:
+    """:func:`describe` of each list of values, the same numbers to the last bit, the lists of one
+    length (after leaving out ``None`` and non-finite values) computed together: a sweep table's
+    3 900 cells (the seed study with 30 realisations) in one reduction per length instead of one
+    numpy call per statistic and cell."""
+    rows = [_values(v) for v in value_lists]
+    out: list[dict[str, float | int | None]] = [{}] * len(rows)
+    located = _location_many(rows)
+    for n, members in _groups(rows).items():
+        if n <= 1:
+            for j in members:
+                out[j] = describe(rows[j])
+            continue
+        block = np.sort(np.stack([rows[j] for j in members]), axis=1)
+        p50, p95 = _percentile_columns(block, 50.0), _percentile_columns(block, 95.0)
+        low, high = _quantile_ranks(n, 0.95)
+        tops = block[:, -1].tolist()
+        lows = block[:, low].tolist() if low is not None else [None] * len(members)
+        highs = block[:, high].tolist() if high is not None else [None] * len(members)
+        for r, j in enumerate(members):
+            loc = located[j]
+            out[j] = {
+                "n": n,
+                "mean": loc["mean"],
+                "std": loc["std"],
+                "p50": p50[r],
+                "p95": p95[r],
+                "max": tops[r],
+                "ci_low": loc["ci_low"],
+                "ci_high": loc["ci_high"],
+                "p95_ci_low": lows[r],
+                "p95_ci_high": highs[r],
+            }
+    return out
+
+
+def _percentile_columns(block: np.ndarray, p: float) -> list[float]:
+    """:func:`_percentile_sorted` of every row of ``block`` (rows sorted ascending, n ≥ 2 each):
+    the same operations, elementwise."""
+    n = block.shape[1]
+    h = (n - 1) * (p / 100.0)
+    lo = math.floor(h)
+    if lo >= n - 1:
+        return block[:, -1].tolist()
+    t, below, above = h - lo, block[:, lo], block[:, lo + 1]
+    return (below + (above - below) * t if t < 0.5 else above - (above - below) * (1.0 - t)).tolist()
+
+
+def paired_differences(
+    pairs: Sequence[tuple[dict[int, float | None], dict[int, float | None]]],
+) -> list[dict[str, float | int | None]]:
+    """:func:`paired_difference` of each (treated, reference) pair, the same numbers to the last
+    bit, the pairs with as many common seeds reduced together."""
+    return _location_many([_differences(treated, reference) for treated, reference in pairs])
+
+
+def _differences(treated: dict[int, float | None], reference: dict[int, float | None]) -> np.ndarray:
+    """treated − reference over the seeds both have, in seed order, filtered."""
+    common = sorted(i for i in treated if treated[i] is not None and reference.get(i) is not None)
+    return _values(np.asarray([treated[i] - reference[i] for i in common], dtype=np.float64))  # type: ignore[operator]
+
+
 def paired_difference(
     treated: dict[int, float | None], reference: dict[int, float | None]
 ) -> dict[str, float | int | None]:
@@ -154,9 +246,7 @@ def paired_difference(
     treated, reference : dict
         Realisation index (seed offset) → value; the same index means the same profile.
     """
-    common = sorted(i for i in treated if treated[i] is not None and reference.get(i) is not None)
-    diff = np.asarray([treated[i] - reference[i] for i in common], dtype=np.float64)  # type: ignore[operator]
-    return _location(_values(diff))
+    return _location(_differences(treated, reference))
 
 
 def convergence(values: Sequence[float]) -> dict[str, list[float | None]]:

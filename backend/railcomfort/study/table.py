@@ -13,7 +13,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from ..comfort import sweep_indices
-from .statistics import STATISTICS, WORST_LOCATION_STATISTIC, describe, paired_difference
+from .statistics import STATISTICS, WORST_LOCATION_STATISTIC, describe_many, paired_differences
 
 __all__ = ["TABLE_INDICES", "curve_values", "sweep_table"]
 
@@ -110,7 +110,7 @@ def sweep_table(
         if extras[ck]:
             c["parameters"] = extras[ck]
         for name in values[ck]:
-            described = [describe(list(per.values())) for per in values[ck][name]]
+            described = describe_many([list(per.values()) for per in values[ck][name]])
             c["n"] = [d["n"] for d in described]
             c[name] = [d["mean"] for d in described]
             for s in STATISTICS:
@@ -167,7 +167,7 @@ def _effects(values: dict, extras: dict, nspeeds: int) -> list[dict]:
         if depth == 0.0 or ref is None:
             continue
         for name in values[ck]:
-            diffs = [paired_difference(values[ck][name][i], ref[name][i]) for i in range(nspeeds)]
+            diffs = paired_differences([(values[ck][name][i], ref[name][i]) for i in range(nspeeds)])
             e: dict[str, Any] = {"location": loc, "abruptness": depth, "placement": placement, "index": name}
             if extras[ck]:
                 e["parameters"] = extras[ck]

@@ -36,14 +36,18 @@ STUDY = {
 
 def _follow(url: str, sweep_id: str, reads: list[float], stop: threading.Event) -> None:
     """The dashboard: the sweep's stream, and the sweep read again after each push (one at a time)."""
-    with httpx.Client(timeout=300) as c, c.stream("GET", f"{url}/api/sweeps/{sweep_id}/events") as events:
-        for line in events.iter_lines():
-            if stop.is_set() or line.startswith("event: end"):
-                return
-            if line.startswith("data:"):
-                t0 = time.perf_counter()
-                c.get(f"{url}/api/sweeps/{sweep_id}")
-                reads.append(time.perf_counter() - t0)
+    try:
+        with httpx.Client(timeout=300) as c, c.stream("GET", f"{url}/api/sweeps/{sweep_id}/events") as events:
+            for line in events.iter_lines():
+                if stop.is_set() or line.startswith("event: end"):
+                    return
+                if line.startswith("data:"):
+                    t0 = time.perf_counter()
+                    c.get(f"{url}/api/sweeps/{sweep_id}")
+                    reads.append(time.perf_counter() - t0)
+    except httpx.HTTPError:
+        if not stop.is_set():  # the server went away during the sweep, not after it
+            raise
 
 
 def _sweep(url: str, body: dict, follow: bool) -> tuple[float, str, list[float]]:
@@ -67,6 +71,8 @@ def _sweep(url: str, body: dict, follow: bool) -> tuple[float, str, list[float]]
             time.sleep(1.0)
     finally:
         stop.set()
+        if follow:
+            follower.join(timeout=30)
 
 
 def main() -> None:

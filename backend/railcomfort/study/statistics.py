@@ -177,8 +177,9 @@ def _location_many(rows: list[np.ndarray]) -> list[dict[str, float | int | None]
 def describe_many(value_lists: Sequence[Sequence[float]]) -> list[dict[str, float | int | None]]:
     """:func:`describe` of each list of values, the same numbers to the last bit, the lists of one
     length (after leaving out ``None`` and non-finite values) computed together: a sweep table's
-    3 900 cells (the seed study with 30 realisations) in one reduction per length instead of one
-    numpy call per statistic and cell."""
+    curve (one list per speed) in one reduction per length instead of one numpy call per
+    statistic and speed (the 3 900 cells of the seed study with 30 realisations 0.25–0.29 s
+    against 0.39–0.55 s)."""
     rows = [_values(v) for v in value_lists]
     out: list[dict[str, float | int | None]] = [{}] * len(rows)
     located = _location_many(rows)

@@ -24,7 +24,7 @@ A run's case never changes after it is written, so its case (without the measure
 
 A sweep (``GET /api/sweeps/{id}``: every point and the table over the realisations) is checked
 against ``(stopped_at, runs, active runs, max(updated_at))`` of the sweep and its runs. Its
-answer costs far more (0.45 s for 864 points: every summary read and the statistics of every
+answer costs far more (0.3–0.5 s for 864 points: every summary read and the statistics of every
 curve), and while its points run the version changes several times a second; a dashboard that
 reads the sweep again whenever a point finishes would then rebuild it back to back, taking a
 core from the workers. So while any of its runs is active, a sweep's answer is served, whatever

@@ -124,6 +124,8 @@ export function sweepCsv(table, names = sweepIndexNames()) {
   return toCsv(header, rows);
 }
 
+const MIN_READ_MS = 1000; // the server serves a running sweep's answer again for at least 1 s (SWEEP_STALE, docs/service.md)
+
 export function sweepView(root, route) {
   const id = route.params.id;
   let alive = true;
@@ -133,7 +135,9 @@ export function sweepView(root, route) {
   let closeFollow = null; // the sweep's SSE stream while it runs
   let fetching = false; // a GET of the sweep in flight (pushes arriving meanwhile coalesce into one more)
   let again = false;
+  let againState = null; // the last push seen during a read (null: the sweep ended meanwhile)
   let shown = null; // what the drawn answer showed: an answer the server served again is not drawn again
+  let lastRead = -Infinity; // when the last read of the sweep began [ms, performance.now()]
   const status = statusWidget();
   const counts = h("span.small", { "data-testid": "sweep-count" });
   const depthSel = h("select", { id: "sweep-depth", "data-testid": "sweep-depth" });
@@ -462,10 +466,25 @@ export function sweepView(root, route) {
         h("a", { href: href("runs") }, "Go to the runs list"), "."));
   };
 
-  /** A push from the sweep's stream: read the sweep again (one read at a time; pushes meanwhile make one more). */
-  function refresh() {
+  /** A push from the sweep's stream (``state``; none: the stream ended): while the sweep runs, its
+   * counts shown at once and the sweep read again at most once a MIN_READ_MS (the server serves a
+   * running sweep's answer again for that long); once it is final, read at once (the final status
+   * shows with the final plots). One read at a time: pushes meanwhile make one more. */
+  function refresh(state) {
+    const ended = !state || !api.isActive(state.status);
+    if (!ended && alive) {
+      status.update(state.status, state.progress);
+      counts.textContent = sweepCounts(state) + ((state.samples || 1) > 1 ? ` · ${state.samples} realisations per point` : "");
+    }
     if (fetching) {
       again = true;
+      againState = ended ? null : state;
+      return;
+    }
+    const wait = ended ? 0 : lastRead + MIN_READ_MS - performance.now();
+    if (wait > 0) {
+      clearTimeout(timer);
+      timer = setTimeout(poll, wait);
       return;
     }
     poll();
@@ -475,6 +494,7 @@ export function sweepView(root, route) {
     clearTimeout(timer);
     if (!alive) return;
     fetching = true;
+    lastRead = performance.now();
     try {
       const previous = sweep && sweep.status;
       sweep = await api.getSweep(id);
@@ -514,8 +534,10 @@ export function sweepView(root, route) {
     } finally {
       fetching = false;
       if (again && alive) {
+        const pending = againState;
         again = false;
-        poll();
+        againState = null;
+        refresh(pending);
       }
     }
   }

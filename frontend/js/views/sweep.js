@@ -138,6 +138,7 @@ export function sweepView(root, route) {
   let againState = null; // the last push seen during a read (null: the sweep ended meanwhile)
   let shown = null; // what the drawn answer showed: an answer the server served again is not drawn again
   let lastRead = -Infinity; // when the last read of the sweep began [ms, performance.now()]
+  let lastPush = null; // the last state the stream pushed while the sweep ran
   const status = statusWidget();
   const counts = h("span.small", { "data-testid": "sweep-count" });
   const depthSel = h("select", { id: "sweep-depth", "data-testid": "sweep-depth" });
@@ -473,6 +474,7 @@ export function sweepView(root, route) {
   function refresh(state) {
     const ended = !state || !api.isActive(state.status);
     if (!ended && alive) {
+      lastPush = state;
       status.update(state.status, state.progress);
       counts.textContent = sweepCounts(state) + ((state.samples || 1) > 1 ? ` · ${state.samples} realisations per point` : "");
     }
@@ -499,8 +501,10 @@ export function sweepView(root, route) {
       const previous = sweep && sweep.status;
       sweep = await api.getSweep(id);
       if (!alive) return;
-      status.update(sweep.status, sweep.progress);
-      counts.textContent = sweepCounts(sweep) + ((sweep.samples || 1) > 1 ? ` · ${sweep.samples} realisations per point` : "");
+      // a running sweep's answer may be older than the last push: its counts never go back
+      const now = lastPush && api.isActive(sweep.status) && lastPush.progress > sweep.progress ? lastPush : sweep;
+      status.update(now.status, now.progress);
+      counts.textContent = sweepCounts(now) + ((now.samples || 1) > 1 ? ` · ${now.samples} realisations per point` : "");
       if (sweep.name) mount(title, sweep.name, " ", h("span.mono.muted.small", id));
       mount(labels, runLabels(sweep));
       document.getElementById("sweep-meta").textContent = `created ${when(sweep.created_at)}${sweep.stopped ? " · stopped by request; the finished points are kept" : ""}`;

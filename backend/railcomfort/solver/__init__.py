@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 from ..model.case import Case
-from .batch import finish, simulate_many
+from .batch import MIN_BATCH, finish, simulate_many
 from .newmark import SolveControl, integrate
 from .result import Result
 from .system import build_system, problem_size
@@ -45,18 +45,25 @@ def simulate(case: Case | dict, *, control: SolveControl | None = None) -> Resul
 
 
 def warm_up() -> None:
-    """Compile (or load from the on-disk cache) every kernel by running a tiny case."""
+    """Compile (or load from the on-disk cache) every kernel by running tiny cases: a run alone
+    and a lockstep batch of the fewest runs that make one, on random profiles (the lead-in, the profile's series and a retired
+    slot's clearing), so that no run compiles or loads one later (tests/solver/test_warm_up.py)."""
     from ..presets import get
 
     case = get("moving-force-benchmark")
     case.bridge.elements_per_span = 4
     simulate(case)
     small = get("paper-example")
+    spectrum = small.irregularity.spectrum
     small.irregularity.spectrum = "none"
     small.track.approach_length = small.track.exit_length = 24.0
     small.bridge.span_length = 4.0
     small.simulation.time_step = 2e-3
     simulate(small)
-    from ..irregularity.sampling import sampler
-
-    sampler(get("paper-example"))([0.0, 1.0])  # the random profile's series and interpolation
+    rough = []
+    for seed in range(1, MIN_BATCH + 1):
+        one = small.model_copy(deep=True)
+        one.irregularity.spectrum, one.irregularity.seed = spectrum, seed
+        one.irregularity.abruptness.depth = 0.0005  # placed at the profile's peak: the search
+        rough.append(one)
+    simulate_many(rough, histories=False)

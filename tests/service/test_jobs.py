@@ -289,3 +289,49 @@ def test_a_batch_fails_an_invalid_point_alone_and_solves_the_others(env: tuple[D
     rows = [repo.run_detail(db, i) for i in ids]
     assert [r.status for r in rows] == ["succeeded", "failed", "succeeded"]
     assert "speed" in rows[1].error and len({r.worker for r in rows}) == 1
+
+
+_BLAS_OF_A_LOCAL_WORKER = """
+from threadpoolctl import threadpool_info, threadpool_limits
+from railcomfort.service.jobs import worker
+
+def blas():
+    return max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+
+threadpool_limits(limits=4, user_api="blas")  # what a process has on a machine of 4 cores or more
+before = blas()
+worker.init_process("warning")  # what the executor runs in each local worker process it starts
+print(before, blas())
+"""
+
+
+def test_a_local_worker_solves_with_one_blas_thread() -> None:
+    # OpenBLAS woke a thread per core for each run's small products, and the two workers' threads
+    # fought the solves for the cores: the 216-point sweep took 12.0 s against 7.1 s
+    out = subprocess.run(
+        [sys.executable, "-c", _BLAS_OF_A_LOCAL_WORKER], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.split() == ["4", "1"]
+
+
+def test_a_job_in_a_dask_workers_process_solves_with_one_blas_thread_and_gives_it_back(
+    env: tuple[Database, Settings], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a Dask worker's process is not the service's: the job sets one BLAS thread while it solves
+    # and leaves the process as it found it (the study's remote chunks do the same)
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import railcomfort.solver as solver
+
+    def blas() -> int:
+        return max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+
+    db, settings = env
+    seen = []
+    simulate = solver.simulate
+    monkeypatch.setattr(solver, "simulate", lambda *a, **k: (seen.append(blas()), simulate(*a, **k))[1])
+    with threadpool_limits(limits=4, user_api="blas"):
+        assert blas() == 4
+        assert execute_run(_queued(db), settings.db_url, str(settings.data_path)) == "succeeded"
+        assert seen and set(seen) == {1}  # the kernels' warm-up and the run
+        assert blas() == 4

@@ -201,13 +201,13 @@ summaries = runner._solve_chunk([case, case])  # a remote task: no chunk number
 inside = threading.Event()
 release = threading.Event()
 def first_chunk():
-    with runner._lent_process():
+    with runner.lent_process():
         inside.set()
         release.wait()
 t = threading.Thread(target=first_chunk)
 t.start()
 inside.wait()
-with runner._lent_process():
+with runner.lent_process():
     release.set()
     t.join()
     still = blas_threads()

@@ -28,7 +28,7 @@ from ..solver.system import estimate
 from .grid import point_case, sweep_cases
 from .table import sweep_table
 
-__all__ = ["SweepResult", "sweep"]
+__all__ = ["SweepResult", "lent_process", "one_blas_thread", "sweep"]
 
 
 @dataclass
@@ -127,7 +127,7 @@ def _give_back_freed_memory() -> None:
         trim(0)
 
 
-def _one_blas_thread() -> None:
+def one_blas_thread() -> None:
     """Let the linear algebra library (OpenBLAS, MKL) use one thread in this (worker) process.
 
     A study runs one worker process per core; a run's results take a few small matrix products
@@ -142,7 +142,7 @@ def _one_blas_thread() -> None:
 def _worker_process() -> None:
     """Set up a process that runs a study's chunks: freed records kept for reuse, one BLAS thread."""
     _reuse_freed_memory()
-    _one_blas_thread()
+    one_blas_thread()
 
 
 _LENT_LOCK = threading.Lock()
@@ -151,7 +151,7 @@ _LENT: dict[str, Any] = {"chunks": 0, "limits": None, "tuned": False}
 
 
 @contextmanager
-def _lent_process() -> Iterator[None]:
+def lent_process() -> Iterator[None]:
     """Run a remote chunk in a process that is the executor's (a Dask worker, say), set up as a
     study's own worker is (one BLAS thread, freed records kept for reuse) while any chunk runs,
     and left as it was found when the last one ends: the BLAS threads it had, the allocator's
@@ -226,7 +226,7 @@ def _start_worker(ended: Any) -> None:
 def _solve_chunk(case_jsons: list[str], chunk: int | None = None) -> list[dict]:
     """A chunk's summaries, in a worker process or a remote task (no histories come back)."""
     if chunk is None:  # a remote task: its worker process is the executor's (a Dask worker's, say)
-        with _lent_process():
+        with lent_process():
             return [r.summary for r in _simulate_chunk(case_jsons, None)]
     ended = _RUN_ENDED
     on_result = None if ended is None else (lambda i, _res: ended.put((chunk, i)))
@@ -278,7 +278,7 @@ def sweep(
     pool's workers) unless ``workers`` says how many. A process that solves chunks is set to one
     BLAS thread and to keep freed memory for its next runs: a local worker for its life
     (``_worker_process``), an executor's worker process while its chunks run, after which it is
-    left as it was found (``_lent_process``).
+    left as it was found (``lent_process``).
     """
     if not isinstance(case, Case):
         case = Case.model_validate(case)

@@ -35,6 +35,7 @@ _warm = False
 _lock = threading.Lock()
 _jobs = 0  # jobs in progress in this process
 _orphaned = False  # a local worker whose service died
+_local = False  # a local worker process (its own BLAS setting for life), not a Dask worker's
 
 
 def worker_name() -> str:
@@ -65,10 +66,20 @@ def warm_up() -> None:
 
 
 def init_process(log_level: str = "INFO") -> None:
-    """Initializer of a local worker process: logging, then the kernels."""
+    """Initializer of a local worker process: logging, one BLAS thread, then the kernels.
+
+    One BLAS thread: OpenBLAS otherwise wakes a thread per core for each run's small products
+    and the workers' threads fight the solves for the cores (the 216-point seed sweep through
+    the service on 2 workers: 12.0 s against 7.1 s; a study's own workers do the same,
+    :func:`railcomfort.study.runner.one_blas_thread`)."""
+    global _local
+    from railcomfort.study.runner import one_blas_thread
+
     logging.basicConfig(
         level=log_level.upper(), format="%(asctime)s %(levelname)s %(name)s[%(process)d] %(message)s"
     )
+    one_blas_thread()
+    _local = True
     threading.Thread(target=_watch_parent, args=(os.getppid(),), name="parent-watch", daemon=True).start()
     warm_up()
 
@@ -155,31 +166,41 @@ def execute_run(
     with _lock:
         _jobs += 1
     try:
-        db = database(database_url)
-        claim = repo.claim(db, run_id, worker_name())
-        if claim is None:
-            return "skipped"
-        attempt = claim.attempt
-        if claim.sweep_id is not None and attempt == 1 and batch > 1:
-            speed = (claim.sweep_key or {}).get("speed")
-            siblings = repo.claim_siblings(db, claim.sweep_id, worker_name(), batch - 1, speed)
-            if siblings:
-                own = (run_id, claim, _validated(claim.case))
-                mates = _within(db, own, [(rid, c, _validated(c.case)) for rid, c in siblings], batch_memory)
-                if mates:
-                    return _solve_batch(db, [own, *mates], Path(data_dir))
-        log.info("run %s: attempt %d started", run_id, attempt)
-        monitor = _Monitor(db, run_id, attempt)
-        monitor.start()
-        try:
-            return _solve_and_store(db, run_id, attempt, claim.case, Path(data_dir), monitor)
-        finally:
-            monitor.stop()
+        if _local:
+            return _execute(run_id, database_url, data_dir, batch, batch_memory)
+        from railcomfort.study.runner import lent_process
+
+        with lent_process():  # a Dask worker's process: one BLAS thread while it solves, then as it was
+            return _execute(run_id, database_url, data_dir, batch, batch_memory)
     finally:
         with _lock:
             _jobs -= 1
             if _orphaned and _jobs == 0:
                 os._exit(0)
+
+
+def _execute(run_id: str, database_url: str, data_dir: str, batch: int, batch_memory: float) -> str:
+    """:func:`execute_run`'s work, in a process set up for it."""
+    db = database(database_url)
+    claim = repo.claim(db, run_id, worker_name())
+    if claim is None:
+        return "skipped"
+    attempt = claim.attempt
+    if claim.sweep_id is not None and attempt == 1 and batch > 1:
+        speed = (claim.sweep_key or {}).get("speed")
+        siblings = repo.claim_siblings(db, claim.sweep_id, worker_name(), batch - 1, speed)
+        if siblings:
+            own = (run_id, claim, _validated(claim.case))
+            mates = _within(db, own, [(rid, c, _validated(c.case)) for rid, c in siblings], batch_memory)
+            if mates:
+                return _solve_batch(db, [own, *mates], Path(data_dir))
+    log.info("run %s: attempt %d started", run_id, attempt)
+    monitor = _Monitor(db, run_id, attempt)
+    monitor.start()
+    try:
+        return _solve_and_store(db, run_id, attempt, claim.case, Path(data_dir), monitor)
+    finally:
+        monitor.stop()
 
 
 def _solve_and_store(

@@ -7,8 +7,11 @@ three placements and is solved once, so 216 points need 180 solves and 6480 runs
 
 Prints the wall time, runs per second (and solves per second), how the time splits between the
 solver's time loop and everything else, and the peak memory of this process and of its worker
-processes. It prints figures and asserts nothing. ``--out DIR`` keeps the sweep table and every
-realisation's summary as ``DIR/sweep.json`` (docs/seed_study_figures.py reads it).
+processes. ``--sweeps N`` runs the study N times in one process, as a session does, and prints the
+wall time of each one after the first (the first is the one reported in full; the worker CPU and
+peak memory lines cover them all). It prints figures and asserts nothing. ``--out DIR`` keeps the
+sweep table and every realisation's summary as ``DIR/sweep.json`` (docs/seed_study_figures.py
+reads it).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--samples", type=int, default=1, help="realisations per point (seeds 1…N)")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--sweeps", type=int, default=1, help="run the study this many times in this process")
     args = ap.parse_args()
 
     started = time.perf_counter()
@@ -54,16 +58,24 @@ def main() -> None:
             done["last"] = now
             print(f"  {n}/{total} runs after {now - t0:7.1f} s", flush=True)
 
-    res = rc.sweep(
-        case,
-        speeds=SPEEDS,
-        abruptness=DEPTHS,
-        placements=PLACEMENTS,
-        workers=args.workers,
-        samples=args.samples,
-        on_point=progress,
-    )
+    def study(on_point=None):
+        return rc.sweep(
+            case,
+            speeds=SPEEDS,
+            abruptness=DEPTHS,
+            placements=PLACEMENTS,
+            workers=args.workers,
+            samples=args.samples,
+            on_point=on_point,
+        )
+
+    res = study(progress)
     wall = time.perf_counter() - t0
+    again = []
+    for _ in range(args.sweeps - 1):
+        t1 = time.perf_counter()
+        study()
+        again.append(time.perf_counter() - t1)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "sweep.json").write_text(json.dumps(res.to_dict()))
@@ -92,6 +104,10 @@ def main() -> None:
     print(
         f"total wall                {wall:7.2f} s  ({n / wall:.1f} runs/s, {len(costs) / wall:.1f} solves/s)"
     )
+    if again:
+        print(
+            f"again in this process     {', '.join(f'{w:.2f}' for w in again)} s  (the same study, {len(again)} more times)"
+        )
     print(f"time steps                {steps:,} ({steps / wall:,.0f} steps/s over the wall time)")
     print(
         f"CPU in the time loop      {kernel:7.2f} s  ({100 * kernel / (wall * args.workers):.0f} % of worker time)"

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
+import numba
 import pytest
 
 import railcomfort as rc
@@ -235,3 +237,59 @@ def test_a_remote_chunk_leaves_the_executors_process_as_it_found_it():
     assert got["faults_during"] < 100  # freed 1 MiB records reused while the chunk runs
     assert got["faults_after"] > 20 * 6 * 200  # afterwards returned to the system again, page by page
     assert got["overlap"] == [1] and got["restored"] == [2]  # the last of overlapping chunks restores
+
+
+_FORKED_WORKERS = r"""
+import json, os, sys
+import railcomfort as rc
+from numba.core.registry import CPUDispatcher
+from railcomfort.study import runner
+
+
+def loaded():
+    return {
+        f"{module.__name__}.{name}": len(kernel.overloads)
+        for module in list(sys.modules.values())
+        if (getattr(module, "__name__", None) or "").startswith("railcomfort")
+        for name, kernel in list(vars(module).items())
+        if isinstance(kernel, CPUDispatcher)
+    }
+
+
+chunk = runner._simulate_chunk
+into = None  # this sweep's folder, set before its workers fork
+
+
+def probed(case_jsons, on_result):  # a worker's chunk (forked workers run this one)
+    before = loaded()
+    results = chunk(case_jsons, on_result)
+    grown = {k: n for k, n in loaded().items() if n != before.get(k, 0)}
+    with open(os.path.join(into, f"{os.getpid()}-{len(os.listdir(into))}.json"), "w") as f:
+        json.dump(grown, f)
+    return results
+
+
+runner._simulate_chunk = probed
+base = rc.presets.get("paper-example")
+for i in range(3):  # a session's three sweeps
+    into = os.path.join(sys.argv[1], str(i))
+    os.mkdir(into)
+    rc.sweep(base, speeds=[80.0, 90.0], abruptness=[0.0007], placements=["peak"], samples=4, workers=2)
+"""
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with numba's JIT off there are no kernels to load")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forked workers (Linux's default start)")
+def test_a_sessions_later_sweeps_fork_workers_with_every_kernel_loaded(tmp_path):
+    # each worker loaded the kernels at its first run, 0.3-0.4 s a worker, at every sweep; from
+    # a process's second sweep on, the kernels are loaded once in the process before it forks
+    subprocess.run([sys.executable, "-c", _FORKED_WORKERS, str(tmp_path)], check=True, timeout=900)
+    chunks = []
+    for i in range(3):
+        files = sorted((tmp_path / str(i)).iterdir())
+        assert len({f.name.split("-")[0] for f in files}) == 2  # two workers
+        chunks.append([json.loads(f.read_text()) for f in files])
+    first, second, third = chunks
+    # the first sweep's workers load them (the probe sees loading), each worker once
+    assert sum("railcomfort.solver.kernels._advance" in grown for grown in first) == 2
+    assert all(grown == {} for grown in second + third)

@@ -212,6 +212,35 @@ def _frozen_heap() -> Iterator[None]:
             gc.unfreeze()
 
 
+_FORKS = {"sweeps": 0, "warm": False}
+"""The sweeps that this process has forked local workers for, and whether it has loaded every
+kernel for them (:func:`_warm_for_fork`)."""
+
+
+def _warm_for_fork(context: Any) -> None:
+    """Before this process forks a study's local workers (``context``: their multiprocessing
+    context): from its second such sweep on, load every kernel here first, once, so that the
+    forked workers start with them loaded. Each worker otherwise loads them at its first run,
+    every sweep: numba's own start and every kernel from its cache, 0.25–0.4 s a worker. The
+    first sweep of a process (a CLI command's one sweep) lets its workers load side by side, the
+    quickest start for a lone sweep: loading them here first made the 216-run seed study about
+    0.07 s slower. The second pays that once here (about what its workers would have paid), and
+    every later one starts at once (``benchmarks/seed_study.py --sweeps 4``, the third and fourth
+    sweeps: 2.42–2.59 s against 2.61–3.05 s, the workers' CPU 4.4–4.6 s against 4.7–5.3 s).
+    Workers started otherwise (spawn, forkserver) load their own, and with numba's JIT off
+    there is nothing to load."""
+    from numba import config
+
+    first = _FORKS["sweeps"] == 0
+    _FORKS["sweeps"] += 1
+    if first or _FORKS["warm"] or context.get_start_method() != "fork" or config.DISABLE_JIT:
+        return
+    from .. import solver
+
+    solver.warm_up()
+    _FORKS["warm"] = True
+
+
 _RUN_ENDED: Any = None
 """In a local worker process: the queue that takes ``(chunk, run)`` as each run of a chunk ends
 (set by :func:`_start_worker`), so that a study's progress moves run by run, not chunk by chunk."""
@@ -342,9 +371,11 @@ def sweep(
 
             finish(c, [r.summary for r in _simulate_chunk(cases_of(c), one)])
     else:
-        runs_ended = multiprocessing.get_context().Queue()
+        context = multiprocessing.get_context()
+        _warm_for_fork(context)
+        runs_ended = context.Queue()
         with ProcessPoolExecutor(
-            max_workers=workers, initializer=_start_worker, initargs=(runs_ended,)
+            max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(runs_ended,)
         ) as pool:
             with _frozen_heap():  # a fork-started pool forks all its workers at the first submit
                 futs: dict[Future, int] = {

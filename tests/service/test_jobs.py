@@ -335,3 +335,49 @@ def test_a_job_in_a_dask_workers_process_solves_with_one_blas_thread_and_gives_i
         assert execute_run(_queued(db), settings.db_url, str(settings.data_path)) == "succeeded"
         assert seen and set(seen) == {1}  # the kernels' warm-up and the run
         assert blas() == 4
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
+def test_a_batchs_heartbeat_stops_exactly_the_runs_no_longer_its_own(
+    backend: str, tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
+    # one beat for a batch's runs (two statements whatever their number): a run cancelled, taken
+    # again by another attempt or deleted is told to stop, and only its own rows are written
+    url = (
+        f"sqlite:///{tmp_path / 'beats.db'}"
+        if backend == "sqlite"
+        else request.getfixturevalue("postgres_database")("heartbeats")
+    )
+    db = Database(url)
+    db.migrate()
+    try:
+        names = ("ours", "also_ours", "cancelled", "taken_again", "deleted")
+        ids = {name: _queued(db) for name in names}
+        claims = {name: repo.claim(db, ids[name], "here:1") for name in names}
+        assert repo.cancel_run(db, ids["cancelled"])
+        assert repo.requeue(db, ids["taken_again"], claims["taken_again"].attempt)
+        again = repo.claim(db, ids["taken_again"], "there:2")
+        assert again is not None and again.attempt == 2
+        assert repo.delete_run(db, ids["deleted"])
+
+        def rows() -> dict[str, dict | None]:
+            with db.read() as s:
+                found = {name: s.get(RunRow, ids[name]) for name in names}
+                keep = ("status", "attempt", "worker", "progress", "heartbeat_at", "updated_at")
+                return {n: None if r is None else {k: getattr(r, k) for k in keep} for n, r in found.items()}
+
+        before = rows()
+        time.sleep(0.01)
+        beats = [(ids[name], claims[name].attempt, p) for name, p in zip(names, (0.5, 1.7, 0.6, 0.7, 0.8))]
+        assert repo.heartbeats(db, beats) == {ids["cancelled"], ids["taken_again"], ids["deleted"]}
+        after = rows()
+        assert after["ours"]["progress"] == 0.5 and after["also_ours"]["progress"] == 1.0  # clamped
+        for name in ("ours", "also_ours"):
+            assert after[name]["heartbeat_at"] > before[name]["heartbeat_at"]
+            assert after[name]["updated_at"] > before[name]["updated_at"]
+        assert after["cancelled"] == before["cancelled"] and after["cancelled"]["status"] == "cancelled"
+        assert after["taken_again"] == before["taken_again"]  # the other attempt's row, untouched
+        assert after["deleted"] is None
+        assert repo.heartbeats(db, []) == set()
+    finally:
+        db.dispose()

@@ -444,21 +444,51 @@ def release(db: Database, run_id: str, attempt: int) -> bool:
     return _back_in_queue(db, run_id, attempt, attempt=attempt - 1, started_at=None)
 
 
+_RUNS = RunRow.__table__
+
+_BEAT = (
+    update(_RUNS)
+    .where(
+        _RUNS.c.id == bindparam("b_id"),
+        _RUNS.c.attempt == bindparam("b_attempt"),
+        _RUNS.c.status == "running",
+    )
+    .values(progress=bindparam("b_progress"), heartbeat_at=bindparam("b_now"), updated_at=bindparam("b_now"))
+)
+"""A heartbeat's compare-and-set update of one run, executed for a batch's runs at once."""
+
+
 def heartbeats(db: Database, beats: Sequence[tuple[str, int, float]]) -> set[str]:
     """:func:`heartbeat` for several runs ``(run_id, attempt, progress)`` in one transaction;
-    returns the ids whose attempt should stop."""
+    returns the ids whose attempt should stop.
+
+    Two statements whatever the number of runs (a batch's monitor beats five times a second): the
+    compare-and-set update executed for every run at once, then the runs still this attempt's.
+    One ORM update a run took 10 ms of CPU a beat for 16 runs, a tenth of a worker's core and
+    more while the solves held the others."""
+    if not beats:
+        return set()
     now = utcnow()
-    stop = set()
+    rows = [
+        {
+            "b_id": run_id,
+            "b_attempt": attempt,
+            "b_progress": min(max(float(progress), 0.0), 1.0),
+            "b_now": now,
+        }
+        for run_id, attempt, progress in beats
+    ]
     with db.write() as s:
-        for run_id, attempt, progress in beats:
-            res = s.execute(
-                update(RunRow)
-                .where(RunRow.id == run_id, RunRow.attempt == attempt, RunRow.status == "running")
-                .values(progress=min(max(float(progress), 0.0), 1.0), heartbeat_at=now, updated_at=now)
+        s.execute(_BEAT, rows)
+        ours = {
+            (run_id, attempt)
+            for run_id, attempt in s.execute(
+                select(_RUNS.c.id, _RUNS.c.attempt).where(
+                    _RUNS.c.id.in_([run_id for run_id, _, _ in beats]), _RUNS.c.status == "running"
+                )
             )
-            if res.rowcount == 0:
-                stop.add(run_id)
-    return stop
+        }
+    return {run_id for run_id, attempt, _ in beats if (run_id, attempt) not in ours}
 
 
 def finish(db: Database, run_id: str, attempt: int, status: str, **values: Any) -> bool:

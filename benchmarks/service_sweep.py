@@ -32,17 +32,23 @@ FINAL = {"succeeded", "failed", "cancelled", "partial"}
 
 
 def _sweep(url: str, body: dict, timeout: float = 3600) -> tuple[float, dict]:
-    """Seconds from the POST to the sweep's final state, and that state."""
+    """Seconds from the POST to the sweep's final state, and that state. The end is seen on the
+    sweep's event stream, as a client waits for it (reading the sweep again and again would take
+    the CPU the sweep's workers use, on a machine with as many workers as cores)."""
     t0 = time.perf_counter()
     r = httpx.post(f"{url}/api/sweeps", json=body, timeout=60)
     r.raise_for_status()
     sweep_id = r.json()["id"]
-    while time.perf_counter() - t0 < timeout:
-        state = httpx.get(f"{url}/api/sweeps/{sweep_id}", timeout=60).json()
-        if state["status"] in FINAL:
-            return time.perf_counter() - t0, state
-        time.sleep(0.1)
-    raise TimeoutError(f"the sweep did not end within {timeout} s")
+    with httpx.Client(timeout=timeout) as client:
+        with client.stream("GET", f"{url}/api/sweeps/{sweep_id}/events") as events:
+            for line in events.iter_lines():
+                if line.startswith("event: end"):
+                    break
+        wall = time.perf_counter() - t0
+        state = client.get(f"{url}/api/sweeps/{sweep_id}").json()
+    if state["status"] not in FINAL:
+        raise RuntimeError(f"the sweep's stream ended with the sweep {state['status']}")
+    return wall, state
 
 
 def measure(batch: int, workers: int, samples: int) -> tuple[float, dict]:

@@ -381,3 +381,41 @@ def test_a_batchs_heartbeat_stops_exactly_the_runs_no_longer_its_own(
         assert repo.heartbeats(db, []) == set()
     finally:
         db.dispose()
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
+def test_a_batch_claims_only_untried_queued_points_its_speed_first_in_grid_order(
+    backend: str, tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
+    # one statement claims them all: a point another worker runs, a point back in the queue after
+    # a lost attempt (it runs alone) and a cancelled one are left; the limit holds
+    url = (
+        f"sqlite:///{tmp_path / 'claims.db'}"
+        if backend == "sqlite"
+        else request.getfixturevalue("postgres_database")("sibling_claims")
+    )
+    db = Database(url)
+    db.migrate()
+    try:
+        case = presets.get("moving-force-benchmark").model_dump(mode="json")
+        speeds = [20.0, 30.0, 20.0, 30.0, 20.0, 30.0, 20.0, 30.0]
+        ids = _sweep(db, [case] * len(speeds), speeds)
+        assert repo.claim(db, ids[2], "other:1") is not None  # running elsewhere
+        lost = repo.claim(db, ids[4], "other:1")
+        assert repo.requeue(db, ids[4], lost.attempt)  # queued again, on its second attempt
+        assert repo.cancel_run(db, ids[5])
+        sweep_id = repo.run_detail(db, ids[0]).sweep_id
+        got = repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)
+        assert [run_id for run_id, _ in got] == [ids[1], ids[3], ids[7], ids[0]]
+        assert all(c.attempt == 1 and c.sweep_id == sweep_id and c.case == case for _, c in got)
+        for run_id, _ in got:
+            row = repo.run_detail(db, run_id)
+            assert row.status == "running" and row.worker == "here:1" and row.attempt == 1
+        assert [r.status for r in (repo.run_detail(db, ids[i]) for i in (2, 4, 5, 6))] == [
+            "running", "queued", "cancelled", "queued"
+        ]  # fmt: skip
+        assert repo.run_detail(db, ids[2]).worker == "other:1"
+        assert [run_id for run_id, _ in repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)] == [ids[6]]
+        assert repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0) == []
+    finally:
+        db.dispose()

@@ -385,25 +385,40 @@ class Claim:
     sweep_key: dict | None = None
 
 
+_RUNS = RunRow.__table__
+
+
+def _claim_statement(*conditions: Any) -> Any:
+    """queued → running for a worker (``c_worker``), the next attempt, its clocks started
+    (``c_now``), for the run ``c_id`` if ``conditions`` hold too; returns what a :class:`Claim`
+    holds."""
+    return (
+        update(_RUNS)
+        .where(_RUNS.c.id == bindparam("c_id"), _RUNS.c.status == "queued", *conditions)
+        .values(
+            status="running",
+            attempt=_RUNS.c.attempt + 1,
+            progress=0.0,
+            started_at=bindparam("c_now"),
+            heartbeat_at=bindparam("c_now"),
+            updated_at=bindparam("c_now"),
+            worker=bindparam("c_worker"),
+            error=None,
+        )
+        .returning(_RUNS.c.attempt, _RUNS.c.case, _RUNS.c.sweep_id, _RUNS.c.sweep_key)
+    )
+
+
+_CLAIM = _claim_statement()
+_CLAIM_UNTRIED = _claim_statement(_RUNS.c.attempt == 0)
+"""A batch's claim of one untried point by its id (a statement a point, in one transaction: an
+update of all at once by ``id IN (…)`` made SQLite search its status index, every queued run)."""
+
+
 def claim(db: Database, run_id: str, worker: str) -> Claim | None:
     """queued → running for this worker; None if the run is gone, cancelled, finished or taken."""
-    now = utcnow()
     with db.write() as s:
-        row = s.execute(
-            update(RunRow)
-            .where(RunRow.id == run_id, RunRow.status == "queued")
-            .values(
-                status="running",
-                attempt=RunRow.attempt + 1,
-                progress=0.0,
-                started_at=now,
-                heartbeat_at=now,
-                updated_at=now,
-                worker=worker,
-                error=None,
-            )
-            .returning(RunRow.attempt, RunRow.case, RunRow.sweep_id, RunRow.sweep_key)
-        ).first()
+        row = s.execute(_CLAIM, {"c_id": run_id, "c_now": utcnow(), "c_worker": worker}).first()
     return Claim(int(row[0]), row[1], row[2], row[3]) if row is not None else None
 
 
@@ -412,8 +427,9 @@ def claim_siblings(
 ) -> list[tuple[str, Claim]]:
     """Up to ``limit`` queued runs of sweep ``sweep_id`` that no worker has tried before (attempt
     0), those at ``speed`` first (their wheels stand at the same places: they share a lockstep
-    batch's columns and end together), then the others in grid order; each claimed for this
-    worker as :func:`claim` does (a run another worker takes meanwhile is left to it)."""
+    batch's columns and end together), then the others in grid order; claimed for this worker as
+    :func:`claim` does, all in one transaction (a run another worker takes meanwhile is left to
+    it; a transaction a run took 1.5 ms of CPU each, 24 ms for a batch of 16)."""
     if limit < 1:
         return []
     with db.read() as s:
@@ -425,11 +441,14 @@ def claim_siblings(
     same = [r[0] for r in rows if isinstance(r[1], dict) and r[1].get("speed") == speed]
     taken = set(same)
     ids = (same + [r[0] for r in rows if r[0] not in taken])[:limit]
+    if not ids:
+        return []
     claimed = []
-    for run_id in ids:
-        got = claim(db, run_id, worker)
-        if got is not None:
-            claimed.append((run_id, got))
+    with db.write() as s:
+        for run_id in ids:
+            row = s.execute(_CLAIM_UNTRIED, {"c_id": run_id, "c_now": utcnow(), "c_worker": worker}).first()
+            if row is not None:
+                claimed.append((run_id, Claim(int(row[0]), row[1], row[2], row[3])))
     return claimed
 
 
@@ -443,8 +462,6 @@ def release(db: Database, run_id: str, attempt: int) -> bool:
     the queue with its attempt as before, so that its own job claims it as a first attempt."""
     return _back_in_queue(db, run_id, attempt, attempt=attempt - 1, started_at=None)
 
-
-_RUNS = RunRow.__table__
 
 _BEAT = (
     update(_RUNS)
@@ -480,14 +497,13 @@ def heartbeats(db: Database, beats: Sequence[tuple[str, int, float]]) -> set[str
     ]
     with db.write() as s:
         s.execute(_BEAT, rows)
-        ours = {
-            (run_id, attempt)
-            for run_id, attempt in s.execute(
-                select(_RUNS.c.id, _RUNS.c.attempt).where(
-                    _RUNS.c.id.in_([run_id for run_id, _, _ in beats]), _RUNS.c.status == "running"
-                )
+        # by the ids alone (with the status in the query, SQLite searched its status index)
+        now_held = s.execute(
+            select(_RUNS.c.id, _RUNS.c.attempt, _RUNS.c.status).where(
+                _RUNS.c.id.in_([run_id for run_id, _, _ in beats])
             )
-        }
+        )
+        ours = {(run_id, attempt) for run_id, attempt, status in now_held if status == "running"}
     return {run_id for run_id, attempt, _ in beats if (run_id, attempt) not in ours}
 
 

@@ -46,8 +46,9 @@ def simulate(case: Case | dict, *, control: SolveControl | None = None) -> Resul
 
 def warm_up() -> None:
     """Compile (or load from the on-disk cache) every kernel by running tiny cases: a run alone
-    and a lockstep batch of the fewest runs that make one, on random profiles (the lead-in, the profile's series and a retired
-    slot's clearing), so that no run compiles or loads one later (tests/solver/test_warm_up.py)."""
+    and a lockstep batch of the fewest runs that make one, on random profiles (the lead-in, the
+    profile's series and a retired slot's clearing), so that no run compiles or loads one later
+    (tests/solver/test_solver_warm_up.py)."""
     from ..presets import get
 
     case = get("moving-force-benchmark")

@@ -480,9 +480,9 @@ def heartbeats(db: Database, beats: Sequence[tuple[str, int, float]]) -> set[str
     returns the ids whose attempt should stop.
 
     Two statements whatever the number of runs (a batch's monitor beats five times a second): the
-    compare-and-set update executed for every run at once, then the runs still this attempt's.
-    One ORM update a run took 10 ms of CPU a beat for 16 runs, a tenth of a worker's core and
-    more while the solves held the others."""
+    compare-and-set update executed for every run at once, then the runs still this attempt's,
+    read by their ids (``benchmarks/batch_writes.py``: 1.0 ms of CPU a beat for 16 runs; one
+    ORM update a run took 8.8–10 ms, 5 % of a worker's core)."""
     if not beats:
         return set()
     now = utcnow()

@@ -226,8 +226,8 @@ def _warm_for_fork(context: Any) -> None:
     quickest start for a lone sweep: loading them here first made the 216-run seed study about
     0.07 s slower. The second pays that once here (about what its workers would have paid), and
     every later one starts at once (``benchmarks/seed_study.py --sweeps 4``, the third and fourth
-    sweeps: 2.42–2.59 s against 2.61–3.05 s, the workers' CPU 4.4–4.6 s against 4.7–5.3 s).
-    Workers started otherwise (spawn, forkserver) load their own, and with numba's JIT off
+    sweeps: 2.42–2.59 s, one of 3.67, against 2.70–3.05 s; the workers' CPU 4.4–4.6 s against
+    4.9–5.3 s). Workers started otherwise (spawn, forkserver) load their own, and with numba's JIT off
     there is nothing to load."""
     from numba import config
 

@@ -10,23 +10,15 @@ import sys
 import pytest
 from numba import config
 
-PROBE = r'''
+from kernel_probe import IMPORT
+
+PROBE = (
+    IMPORT
+    + r"""
 import json, multiprocessing, sys
 import railcomfort as rc
-from numba.core.registry import CPUDispatcher
 from railcomfort.solver import simulate, simulate_many, warm_up
 from railcomfort.study.grid import sweep_cases
-
-
-def loaded():
-    """Every railcomfort kernel's number of compiled or loaded signatures in this process."""
-    return {
-        f"{module.__name__}.{name}": len(kernel.overloads)
-        for module in list(sys.modules.values())
-        if (getattr(module, "__name__", None) or "").startswith("railcomfort")
-        for name, kernel in list(vars(module).items())
-        if isinstance(kernel, CPUDispatcher)
-    }
 
 
 def runs(out):
@@ -48,7 +40,8 @@ if __name__ == "__main__":
     child.start()
     print(json.dumps(out.get(timeout=600)))
     child.join()
-'''
+"""
+)
 
 
 def _kernels_loaded_by_a_forked_child(mode: str) -> dict[str, list[int]]:

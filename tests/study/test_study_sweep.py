@@ -10,6 +10,7 @@ import numba
 import pytest
 
 import railcomfort as rc
+from kernel_probe import IMPORT
 from railcomfort.errors import CaseError
 from railcomfort.study import parse_speeds, sweep, sweep_cases, sweep_table
 
@@ -239,21 +240,12 @@ def test_a_remote_chunk_leaves_the_executors_process_as_it_found_it():
     assert got["overlap"] == [1] and got["restored"] == [2]  # the last of overlapping chunks restores
 
 
-_FORKED_WORKERS = r"""
+_FORKED_WORKERS = (
+    IMPORT
+    + r"""
 import json, os, sys
 import railcomfort as rc
-from numba.core.registry import CPUDispatcher
 from railcomfort.study import runner
-
-
-def loaded():
-    return {
-        f"{module.__name__}.{name}": len(kernel.overloads)
-        for module in list(sys.modules.values())
-        if (getattr(module, "__name__", None) or "").startswith("railcomfort")
-        for name, kernel in list(vars(module).items())
-        if isinstance(kernel, CPUDispatcher)
-    }
 
 
 chunk = runner._simulate_chunk
@@ -276,6 +268,7 @@ for i in range(3):  # a session's three sweeps
     os.mkdir(into)
     rc.sweep(base, speeds=[80.0, 90.0], abruptness=[0.0007], placements=["peak"], samples=4, workers=2)
 """
+)
 
 
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="with numba's JIT off there are no kernels to load")

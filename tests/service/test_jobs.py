@@ -7,6 +7,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from datetime import timedelta
 from pathlib import Path
 
@@ -337,85 +338,76 @@ def test_a_job_in_a_dask_workers_process_solves_with_one_blas_thread_and_gives_i
         assert blas() == 4
 
 
-@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
-def test_a_batchs_heartbeat_stops_exactly_the_runs_no_longer_its_own(
-    backend: str, tmp_path: Path, request: pytest.FixtureRequest
-) -> None:
+@pytest.fixture(params=["sqlite", "postgres"])
+def either_db(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Database]:
+    """A migrated, empty database on SQLite, then on the session's PostgreSQL server."""
+    name = request.function.__name__[:40]
+    url = (
+        f"sqlite:///{tmp_path / 'jobs.db'}"
+        if request.param == "sqlite"
+        else request.getfixturevalue("postgres_database")(name)
+    )
+    db = Database(url)
+    db.migrate()
+    yield db
+    db.dispose()
+
+
+def test_a_batchs_heartbeat_stops_exactly_the_runs_no_longer_its_own(either_db: Database) -> None:
     # one beat for a batch's runs (two statements whatever their number): a run cancelled, taken
     # again by another attempt or deleted is told to stop, and only its own rows are written
-    url = (
-        f"sqlite:///{tmp_path / 'beats.db'}"
-        if backend == "sqlite"
-        else request.getfixturevalue("postgres_database")("heartbeats")
-    )
-    db = Database(url)
-    db.migrate()
-    try:
-        names = ("ours", "also_ours", "cancelled", "taken_again", "deleted")
-        ids = {name: _queued(db) for name in names}
-        claims = {name: repo.claim(db, ids[name], "here:1") for name in names}
-        assert repo.cancel_run(db, ids["cancelled"])
-        assert repo.requeue(db, ids["taken_again"], claims["taken_again"].attempt)
-        again = repo.claim(db, ids["taken_again"], "there:2")
-        assert again is not None and again.attempt == 2
-        assert repo.delete_run(db, ids["deleted"])
+    db = either_db
+    names = ("ours", "also_ours", "cancelled", "taken_again", "deleted")
+    ids = {name: _queued(db) for name in names}
+    claims = {name: repo.claim(db, ids[name], "here:1") for name in names}
+    assert repo.cancel_run(db, ids["cancelled"])
+    assert repo.requeue(db, ids["taken_again"], claims["taken_again"].attempt)
+    again = repo.claim(db, ids["taken_again"], "there:2")
+    assert again is not None and again.attempt == 2
+    assert repo.delete_run(db, ids["deleted"])
 
-        def rows() -> dict[str, dict | None]:
-            with db.read() as s:
-                found = {name: s.get(RunRow, ids[name]) for name in names}
-                keep = ("status", "attempt", "worker", "progress", "heartbeat_at", "updated_at")
-                return {n: None if r is None else {k: getattr(r, k) for k in keep} for n, r in found.items()}
+    def rows() -> dict[str, dict | None]:
+        with db.read() as s:
+            found = {name: s.get(RunRow, ids[name]) for name in names}
+            keep = ("status", "attempt", "worker", "progress", "heartbeat_at", "updated_at")
+            return {n: None if r is None else {k: getattr(r, k) for k in keep} for n, r in found.items()}
 
-        before = rows()
-        time.sleep(0.01)
-        beats = [(ids[name], claims[name].attempt, p) for name, p in zip(names, (0.5, 1.7, 0.6, 0.7, 0.8))]
-        assert repo.heartbeats(db, beats) == {ids["cancelled"], ids["taken_again"], ids["deleted"]}
-        after = rows()
-        assert after["ours"]["progress"] == 0.5 and after["also_ours"]["progress"] == 1.0  # clamped
-        for name in ("ours", "also_ours"):
-            assert after[name]["heartbeat_at"] > before[name]["heartbeat_at"]
-            assert after[name]["updated_at"] > before[name]["updated_at"]
-        assert after["cancelled"] == before["cancelled"] and after["cancelled"]["status"] == "cancelled"
-        assert after["taken_again"] == before["taken_again"]  # the other attempt's row, untouched
-        assert after["deleted"] is None
-        assert repo.heartbeats(db, []) == set()
-    finally:
-        db.dispose()
+    before = rows()
+    time.sleep(0.01)
+    beats = [(ids[name], claims[name].attempt, p) for name, p in zip(names, (0.5, 1.7, 0.6, 0.7, 0.8))]
+    assert repo.heartbeats(db, beats) == {ids["cancelled"], ids["taken_again"], ids["deleted"]}
+    after = rows()
+    assert after["ours"]["progress"] == 0.5 and after["also_ours"]["progress"] == 1.0  # clamped
+    for name in ("ours", "also_ours"):
+        assert after[name]["heartbeat_at"] > before[name]["heartbeat_at"]
+        assert after[name]["updated_at"] > before[name]["updated_at"]
+    assert after["cancelled"] == before["cancelled"] and after["cancelled"]["status"] == "cancelled"
+    assert after["taken_again"] == before["taken_again"]  # the other attempt's row, untouched
+    assert after["deleted"] is None
+    assert repo.heartbeats(db, []) == set()
 
 
-@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
-def test_a_batch_claims_only_untried_queued_points_its_speed_first_in_grid_order(
-    backend: str, tmp_path: Path, request: pytest.FixtureRequest
-) -> None:
-    # one statement claims them all: a point another worker runs, a point back in the queue after
-    # a lost attempt (it runs alone) and a cancelled one are left; the limit holds
-    url = (
-        f"sqlite:///{tmp_path / 'claims.db'}"
-        if backend == "sqlite"
-        else request.getfixturevalue("postgres_database")("sibling_claims")
-    )
-    db = Database(url)
-    db.migrate()
-    try:
-        case = presets.get("moving-force-benchmark").model_dump(mode="json")
-        speeds = [20.0, 30.0, 20.0, 30.0, 20.0, 30.0, 20.0, 30.0]
-        ids = _sweep(db, [case] * len(speeds), speeds)
-        assert repo.claim(db, ids[2], "other:1") is not None  # running elsewhere
-        lost = repo.claim(db, ids[4], "other:1")
-        assert repo.requeue(db, ids[4], lost.attempt)  # queued again, on its second attempt
-        assert repo.cancel_run(db, ids[5])
-        sweep_id = repo.run_detail(db, ids[0]).sweep_id
-        got = repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)
-        assert [run_id for run_id, _ in got] == [ids[1], ids[3], ids[7], ids[0]]
-        assert all(c.attempt == 1 and c.sweep_id == sweep_id and c.case == case for _, c in got)
-        for run_id, _ in got:
-            row = repo.run_detail(db, run_id)
-            assert row.status == "running" and row.worker == "here:1" and row.attempt == 1
-        assert [r.status for r in (repo.run_detail(db, ids[i]) for i in (2, 4, 5, 6))] == [
-            "running", "queued", "cancelled", "queued"
-        ]  # fmt: skip
-        assert repo.run_detail(db, ids[2]).worker == "other:1"
-        assert [run_id for run_id, _ in repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)] == [ids[6]]
-        assert repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0) == []
-    finally:
-        db.dispose()
+def test_a_batch_claims_only_untried_queued_points_its_speed_first_in_grid_order(either_db: Database) -> None:
+    # one transaction claims them all: a point another worker runs, a point back in the queue
+    # after a lost attempt (it runs alone) and a cancelled one are left; the limit holds
+    db = either_db
+    case = presets.get("moving-force-benchmark").model_dump(mode="json")
+    speeds = [20.0, 30.0, 20.0, 30.0, 20.0, 30.0, 20.0, 30.0]
+    ids = _sweep(db, [case] * len(speeds), speeds)
+    assert repo.claim(db, ids[2], "other:1") is not None  # running elsewhere
+    lost = repo.claim(db, ids[4], "other:1")
+    assert repo.requeue(db, ids[4], lost.attempt)  # queued again, on its second attempt
+    assert repo.cancel_run(db, ids[5])
+    sweep_id = repo.run_detail(db, ids[0]).sweep_id
+    got = repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)
+    assert [run_id for run_id, _ in got] == [ids[1], ids[3], ids[7], ids[0]]
+    assert all(c.attempt == 1 and c.sweep_id == sweep_id and c.case == case for _, c in got)
+    for run_id, _ in got:
+        row = repo.run_detail(db, run_id)
+        assert row.status == "running" and row.worker == "here:1" and row.attempt == 1
+    assert [r.status for r in (repo.run_detail(db, ids[i]) for i in (2, 4, 5, 6))] == [
+        "running", "queued", "cancelled", "queued"
+    ]  # fmt: skip
+    assert repo.run_detail(db, ids[2]).worker == "other:1"
+    assert [run_id for run_id, _ in repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0)] == [ids[6]]
+    assert repo.claim_siblings(db, sweep_id, "here:1", 4, 30.0) == []
